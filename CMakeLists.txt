@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.22)
+project(difflock VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Active differential-lock synchronization for heavy trucks")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DIFFLOCK_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DIFFLOCK_BUILD_BENCH "Build the Google Benchmark targets" ON)
+option(DIFFLOCK_WERROR "Treat warnings in project code as errors" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(DifflockModule)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(LAPACK REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+# One static library per module, in dependency order (DESIGN.md section 1). The link
+# graph enforces the rules: control/ and estimation/ never see plant/, plant/ never sees
+# control/; only sim/ composes both.
+foreach(module common linalg driveline estimation control plant sim study)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/difflock/${module}/CMakeLists.txt)
+    add_subdirectory(src/difflock/${module})
+  endif()
+endforeach()
+
+# Umbrella target for consumers: difflock::difflock.
+add_library(difflock INTERFACE)
+add_library(difflock::difflock ALIAS difflock)
+get_property(_difflock_modules GLOBAL PROPERTY DIFFLOCK_MODULES)
+target_link_libraries(difflock INTERFACE ${_difflock_modules})
+install(TARGETS difflock EXPORT difflockTargets)
+
+add_subdirectory(src/difflock/cli)
+
+if(DIFFLOCK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DIFFLOCK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+include(CMakePackageConfigHelpers)
+install(EXPORT difflockTargets NAMESPACE difflock::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/difflock)
+configure_package_config_file(cmake/difflockConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/difflockConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/difflock)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/difflockConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/difflockConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/difflockConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/difflock)
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/difflock/configs)

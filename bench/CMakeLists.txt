@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+foreach(module linalg driveline estimation control plant sim study)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

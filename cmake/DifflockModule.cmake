@@ -1,0 +1,59 @@
+# Helpers shared by every module, test and benchmark.
+
+# Warnings for project code only (third-party headers are included as SYSTEM).
+function(difflock_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+    -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
+    # GCC 12 reports false -Wrestrict hits inside libstdc++'s std::string operator+
+    # (GCC bug 105329); the code it flags is the standard library's, not ours.
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+  if(DIFFLOCK_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# difflock_add_module(NAME <name> SOURCES <cpp...> [DEPS <targets...>])
+# Creates the static library difflock_<name> (alias difflock::<name>) with the project's
+# src/ folder as include root, so headers read as "difflock/<name>/x.hpp". Headers live
+# beside the sources and are installed under include/difflock/<name>/.
+function(difflock_add_module)
+  cmake_parse_arguments(M "" "NAME" "SOURCES;DEPS" ${ARGN})
+  set(target difflock_${M_NAME})
+  add_library(${target} STATIC ${M_SOURCES})
+  add_library(difflock::${M_NAME} ALIAS ${target})
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON
+                                             EXPORT_NAME ${M_NAME})
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(${target} PUBLIC Eigen3::Eigen ${M_DEPS})
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  difflock_warnings(${target})
+  install(TARGETS ${target} EXPORT difflockTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/difflock/${M_NAME}
+          FILES_MATCHING PATTERN "*.hpp")
+  set_property(GLOBAL APPEND PROPERTY DIFFLOCK_MODULES ${target})
+endfunction()
+
+# difflock_add_test(NAME <name> SOURCES <cpp...> [LIBS <targets...>] [LABELS <labels...>])
+# A GoogleTest executable whose tests are registered with CTest one by one.
+function(difflock_add_test)
+  cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${T_NAME} ${T_SOURCES})
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${T_NAME} PRIVATE
+    DIFFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DIFFLOCK_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  difflock_warnings(${T_NAME})
+  gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+# difflock_add_bench(NAME <name> SOURCES <cpp...> [LIBS <targets...>])
+function(difflock_add_bench)
+  cmake_parse_arguments(B "" "NAME" "SOURCES;LIBS" ${ARGN})
+  add_executable(${B_NAME} ${B_SOURCES})
+  target_link_libraries(${B_NAME} PRIVATE ${B_LIBS} benchmark::benchmark benchmark::benchmark_main)
+  difflock_warnings(${B_NAME})
+endfunction()

@@ -1,0 +1,17 @@
+# The difflock executable. Each subcommand lives in its own source file and registers
+# itself through commands.hpp; main.cpp owns the terminal and the exit status.
+file(GLOB DIFFLOCK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(difflock_cli ${DIFFLOCK_CLI_SOURCES})
+set_target_properties(difflock_cli PROPERTIES OUTPUT_NAME difflock
+                      RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_include_directories(difflock_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(difflock_cli PRIVATE difflock CLI11::CLI11 nlohmann_json::nlohmann_json
+                      tomlplusplus::tomlplusplus Threads::Threads)
+target_compile_definitions(difflock_cli PRIVATE
+  DIFFLOCK_VERSION="${PROJECT_VERSION}"
+  DIFFLOCK_PYTHON_DIR="${PROJECT_SOURCE_DIR}/python"
+  DIFFLOCK_INSTALLED_PYTHON_DIR="${CMAKE_INSTALL_FULL_DATADIR}/difflock/python")
+difflock_warnings(difflock_cli)
+install(TARGETS difflock_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/python/ DESTINATION ${CMAKE_INSTALL_DATADIR}/difflock/python
+        FILES_MATCHING PATTERN "*.py")

@@ -1,0 +1,1 @@
+difflock_add_module(NAME common SOURCES error.cpp output_dir.cpp)

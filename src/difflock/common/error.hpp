@@ -1,0 +1,38 @@
+#pragma once
+// Design-time error reporting shared by every loader and builder.
+//
+// Only design-time code throws (config loading, model derivation, gain synthesis); the
+// run-time step never does. Every problem with user input is an InputError, which carries
+// where it came from so the CLI can print one clear line and exit with status 2.
+
+#include <stdexcept>
+#include <string>
+
+namespace difflock {
+
+/// Where a bad value came from. Empty fields are left out of the message.
+struct InputLocation {
+  std::string file;  ///< path of the file, or "--set", or "command line"
+  int line = 0;      ///< 1-based line, 0 when unknown
+  std::string key;   ///< dotted key, e.g. "truck.mass_kg"
+};
+
+/// Bad user input: an unknown key, a wrong type, a value out of range, an impossible
+/// combination. what() reads "FILE:LINE: key 'KEY': PROBLEM".
+class InputError : public std::runtime_error {
+ public:
+  InputError(InputLocation where, const std::string& problem);
+  explicit InputError(const std::string& problem);
+
+  const InputLocation& where() const noexcept { return where_; }
+  const std::string& problem() const noexcept { return problem_; }
+
+ private:
+  InputLocation where_;
+  std::string problem_;
+};
+
+/// Formats a location and a problem the way InputError::what() does.
+std::string format_input_error(const InputLocation& where, const std::string& problem);
+
+}  // namespace difflock
