@@ -1,0 +1,65 @@
+#pragma once
+// The ECU boundary: what the controller core reads each tick and what it commands.
+//
+// These plain structs are the only types shared by the controller core (control/,
+// estimation/) and the simulator (plant/, sim/). The simulator fills EcuInput from its
+// sensor models and applies EcuOutput through its actuator models; the core never sees a
+// plant type. Sized for the thesis's 6x4 (four driven wheels, three differentials).
+// SI units; engine torques are at the transmission output in the engaged gear
+// (crank torque * i_g * efficiency), matching T_e of the controller model (DESIGN.md §2).
+
+#include <array>
+#include <cstdint>
+
+namespace difflock::control {
+
+inline constexpr int kDrivenWheels = 4;   ///< 1 FL, 2 FR, 3 RL, 4 RR of the tandem
+inline constexpr int kDifferentials = 3;  ///< ia, iw_front, iw_rear
+
+/// Differential index into the lock arrays.
+enum class Diff : std::uint8_t { ia = 0, iw_front = 1, iw_rear = 2 };
+
+/// Measurements available to the ECU at one tick.
+struct EcuInput {
+  double t_s = 0.0;                                       ///< time of the sample
+  std::array<double, kDrivenWheels> wheel_speed_radps{};  ///< measured; may be NaN on fault
+  double speed_mps = 0.0;  ///< from the undriven steer-axle wheel-speed sensors
+  std::array<bool, kDifferentials> lock_engaged{};  ///< lock-engaged switches
+  double grade_rad = 0.0;                           ///< known road grade (positive uphill)
+  double driver_engine_request_Nm = 0.0;  ///< driver's torque request, transmission output
+  double engine_max_torque_Nm = 0.0;      ///< engine's available torque at its current speed
+  double engine_torque_Nm = 0.0;          ///< current delivered engine torque (known to ECU)
+};
+
+/// Supervisor phase, reported every tick.
+enum class Phase : std::uint8_t {
+  inactive,  ///< no spin-out detected; the driver owns the engine, brakes released
+  sync_ia,   ///< synchronizing the inter-axle differential
+  sync_iw,   ///< IA locked; synchronizing both inter-wheel differentials
+  done,      ///< all three locked
+  aborted,   ///< timeout or fault: brakes released, engine back to the driver
+};
+
+/// Why a synchronization was aborted (Phase::aborted), or none.
+enum class AbortReason : std::uint8_t {
+  none,
+  timeout,
+  wheel_speed_fault,  ///< a wheel-speed signal is non-finite or implausible
+  speed_fault,        ///< the vehicle-speed signal is non-finite or implausible
+  lock_switch_fault,  ///< a lock did not report engaged when it should have
+  actuator_fault,     ///< the wheels do not respond to the commanded torques
+  controller_fault,   ///< the controller's solver failed
+};
+
+/// Commands for one tick.
+struct EcuOutput {
+  /// True while the controller, not the driver, sets the engine torque.
+  bool engine_override = false;
+  double engine_request_Nm = 0.0;                        ///< transmission-output torque, >= 0
+  std::array<double, kDrivenWheels> brake_request_Nm{};  ///< per wheel end, >= 0
+  std::array<bool, kDifferentials> lock_request{};
+  Phase phase = Phase::inactive;
+  AbortReason abort_reason = AbortReason::none;
+};
+
+}  // namespace difflock::control
