@@ -1,1 +1,2 @@
-difflock_add_module(NAME common SOURCES error.cpp output_dir.cpp)
+difflock_add_module(NAME common SOURCES error.cpp output_dir.cpp config.cpp
+                   DEPS tomlplusplus::tomlplusplus)
