@@ -1,0 +1,186 @@
+#pragma once
+// The nonlinear truck plant (DESIGN.md section 3): longitudinal vehicle motion (2.1) with
+// grade, rolling resistance and aero drag; normal loads with pitch transfer; Magic Formula
+// tires with relaxation; a rigid driveline of constrained shafts for any layout and lock
+// state; engine (full-load curve, gearbox, dead time + lag) and brake actuators (dead time,
+// lag, rate limit, capacity); dog clutches with an engagement window and a
+// momentum-conserving plastic impact when a lock closes. The plant knows nothing of the
+// controllers: it takes torque and lock requests and reports true signals.
+//
+// Usage (the closed-loop runner owns the ECU rate, the sensors and the driver):
+//
+//   plant::TruckParams truck = plant::truck_from_config(root.table("truck"));
+//   plant::Road road(plant::road_from_config(root.table("road")), base_dir);
+//   plant::PlantConfig cfg;  cfg.h_s = 1e-3;  cfg.gear = 9;  cfg.layout = "6x4";
+//   plant::Plant p(truck, road, cfg);
+//   p.init_steady_state(40 / 3.6);            // on the approach, all diffs open
+//   plant::PlantInput in;                     // held by the runner between ECU ticks
+//   in.engine_request_Nm = ...;               // at the transmission output, >= 0
+//   in.brake_request_Nm[i] = ...;             // driven wheel i, 0..capacity
+//   in.lock_request = mask;                   // bit k = lock differential k
+//   for (...) { p.step(in); const plant::PlantOutputs& y = p.outputs(); ... }
+//
+// Integration: semi-implicit (symplectic) Euler with fixed step h: shaft speeds and the
+// vehicle speed are advanced with the forces at the start of the step, then the tire force
+// states relax toward the Magic Formula value at the new slip (implicit Euler of the lag).
+// The shaft update is exactly power-consistent (see driveline_dynamics notes in plant.cpp).
+// The normal loads of a step use the acceleration of the previous step (a one-step lag that
+// avoids an algebraic loop between load transfer and tire forces).
+//
+// step() is noexcept and allocation-free: the reduced-coordinate matrices of every lock set
+// of the layout are precomputed at construction.
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "difflock/plant/actuators.hpp"
+#include "difflock/plant/dog_clutch.hpp"
+#include "difflock/plant/layout.hpp"
+#include "difflock/plant/road.hpp"
+#include "difflock/plant/truck_params.hpp"
+
+namespace difflock::plant {
+
+/// Bit k set = differential k of the layout locked (requested or engaged).
+using LockMask = std::uint32_t;
+
+/// What the plant needs besides truck and road (chosen by the scenario / runner).
+struct PlantConfig {
+  std::string layout = "6x4";
+  int gear = 9;       ///< 1-based, fixed during a run
+  double h_s = 1e-3;  ///< plant step; the dead times should be multiples of it
+  ClutchParams clutch{};
+  double x0_m = 0.0;  ///< initial road position of the steer (front) axle
+  /// Resistance switches (the power-balance test turns them off).
+  bool grade_on = true;
+  bool rolling_resistance_on = true;
+  bool aero_on = true;
+};
+
+/// Held inputs of one plant step.
+struct PlantInput {
+  double engine_request_Nm = 0.0;                     ///< at the transmission output (>= 0)
+  std::array<double, kMaxWheels> brake_request_Nm{};  ///< per driven wheel (>= 0)
+  LockMask lock_request = 0;
+};
+
+/// True plant signals after a step.
+struct PlantOutputs {
+  double t_s = 0.0;
+  double x_m = 0.0;  ///< road position of the steer (front) axle
+  double v_mps = 0.0;
+  double a_mps2 = 0.0;  ///< acceleration over the last step
+  int n_wheels = 0;
+  int n_diffs = 0;
+  std::array<double, kMaxWheels> omega_radps{};  ///< driven wheel speeds
+  std::array<double, kMaxWheels> F_N{};          ///< longitudinal tire forces (state)
+  std::array<double, kMaxWheels> Fz_N{};         ///< normal loads
+  std::array<double, kMaxWheels> mu{};           ///< peak friction under each wheel
+  std::array<double, kMaxWheels> slip{};         ///< regularized slip
+  std::array<double, kMaxWheels> T_brake_Nm{};   ///< applied brake torque magnitude (>= 0)
+  double T_engine_Nm = 0.0;                      ///< applied torque at the transmission output
+  double engine_limit_Nm = 0.0;  ///< full-load torque at the transmission output now
+  double engine_speed_rpm = 0.0;
+  double steer_wheel_speed_radps = 0.0;                    ///< undriven wheels roll at v / r
+  LockMask locks = 0;                                      ///< engaged locks
+  std::array<double, kMaxDiffs> speed_difference_radps{};  ///< per differential (clutch signal)
+  double yaw_moment_Nm = 0.0;     ///< (2.2): w/2 (-F_left + F_right) summed over axles
+  double shock_energy_J = 0.0;    ///< cumulative kinetic energy lost in lock impacts
+  double kinetic_energy_J = 0.0;  ///< vehicle translation + all shafts
+  double constraint_drift = 0.0;  ///< max |C w| / max|w| after the step
+  // Cumulative work (J) for energy accounting.
+  double work_engine_J = 0.0;
+  double work_brake_J = 0.0;
+  double work_tire_J = 0.0;        ///< on the wheels (-F r w) plus on the vehicle (F v)
+  double work_resistance_J = 0.0;  ///< grade, rolling resistance, aero (<= 0 uphill)
+};
+
+enum class PlantStatus : std::uint8_t { ok, non_finite, stalled };
+const char* to_string(PlantStatus s) noexcept;
+
+class Plant {
+ public:
+  /// Design time: builds the layout, precomputes the lock-set matrices. Throws InputError
+  /// for an unknown layout, a gear out of range or inconsistent parameters.
+  Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg);
+
+  /// Starts at speed v on the approach: all locks open, every wheel at its steady-state slip,
+  /// tire forces and engine torque equal to the resistance (a = 0), actuators filled.
+  /// Throws InputError when the engine cannot hold the speed.
+  void init_steady_state(double v_mps);
+
+  /// Advances by h. noexcept, allocation-free.
+  PlantStatus step(const PlantInput& in) noexcept;
+
+  /// Closes/opens locks at once by hand (plastic impact for closing ones, logged).
+  void force_locks(LockMask locks) noexcept;
+
+  const PlantOutputs& outputs() const noexcept { return out_; }
+  const ClutchEventLog& clutch_events() const noexcept { return log_; }
+  const DogClutch& clutch(int diff) const noexcept {
+    return clutches_[static_cast<std::size_t>(diff)];
+  }
+  const DrivelineLayout& layout() const noexcept { return layout_; }
+  const TruckParams& truck() const noexcept { return truck_; }
+  const Road& road() const noexcept { return road_; }
+  const PlantConfig& config() const noexcept { return cfg_; }
+  double h_s() const noexcept { return cfg_.h_s; }
+  double gear_ratio() const noexcept { return i_g_; }
+  /// Engine + transmission inertia referred to the transmission output (J_crank i_g^2).
+  double engine_inertia_at_output_kgm2() const noexcept { return J_e_out_; }
+  /// Torque the driver needs at the transmission output to hold the initial speed.
+  double steady_state_engine_torque_Nm() const noexcept { return T_ss_; }
+
+  /// All shaft speeds (shaft coordinates; shaft 0 = transmission output).
+  using ShaftVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxShafts, 1>;
+  using ShaftMatrix =
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxShafts, kMaxShafts>;
+  const ShaftVector& shaft_speeds_radps() const noexcept { return omega_; }
+  const ShaftVector& shaft_inertias_kgm2() const noexcept { return J_; }
+  /// Constraint matrix C (rows = constraints) of a lock set: C w = 0.
+  const ShaftMatrix& constraint_matrix(LockMask locks) const noexcept;
+  /// Null-space basis S of a lock set (w = S z).
+  const ShaftMatrix& null_space(LockMask locks) const noexcept;
+
+ private:
+  struct LockSet {
+    ShaftMatrix C;  ///< constraints
+    ShaftMatrix S;  ///< null-space basis
+    ShaftMatrix A;  ///< S (S^T M S)^-1 S^T: shaft accelerations per shaft torque
+    ShaftMatrix P;  ///< A M: M-orthogonal projection onto the null space (impact)
+  };
+  void apply_locks(LockMask new_locks, double* loss_per_diff) noexcept;
+  void update_loads() noexcept;
+  void update_outputs() noexcept;
+  double kinetic_energy() const noexcept;
+
+  TruckParams truck_;
+  Road road_;
+  PlantConfig cfg_;
+  DrivelineLayout layout_;
+  double i_g_ = 1.0;
+  double J_e_out_ = 0.0;
+  double T_ss_ = 0.0;
+  std::vector<LockSet> sets_;
+  ShaftVector J_;
+  ShaftVector omega_;
+  ShaftVector tau_;
+  LockMask locks_ = 0;
+  double t_ = 0.0, x_ = 0.0, v_ = 0.0, a_ = 0.0;
+  double crr_ = 0.0;  ///< rolling-resistance coefficient under the wheels (last step)
+  std::array<double, kMaxWheels> F_{};
+  std::array<double, kMaxWheels> Fz_{};
+  std::array<double, kMaxWheels> wheel_offset_m_{};
+  DelayLagActuator engine_;
+  std::array<DelayLagActuator, kMaxWheels> brakes_{};
+  std::array<DogClutch, kMaxDiffs> clutches_{};
+  ClutchEventLog log_;
+  PlantOutputs out_;
+  long long steps_ = 0;
+};
+
+}  // namespace difflock::plant

@@ -1,0 +1,108 @@
+#pragma once
+// Roads: per-track friction along the distance travelled (DESIGN.md section 3.5, thesis 4.2).
+//
+// A road is a constant grade, a high-friction approach (so the truck starts at steady
+// state) and, from `start_m` on, one friction map per track (left, right). A map gives the
+// peak friction mu(d) and the tire shape (B, C, E) of its surface. Built-in roads:
+//  - split_mu: left track ice, right track wet tarmac from start_m on (thesis Fig. 4.1a);
+//  - gravel: mu(d) of (4.1): N(mean, std^2) samples every spacing_m over length_m, moving
+//    mean over `window` samples, clipped at 0; independent left/right profiles by default,
+//    `single_profile = true` uses one profile for both tracks (the thesis literally);
+//  - map: a user CSV file "distance_m,mu_left,mu_right" (header line, strictly increasing
+//    distance, finite non-negative mu), linear interpolation, held constant past the ends.
+// Every axle reads the map at its own distance, so the rear tandem axle sees what the
+// front one saw tandem_spacing_m earlier.
+
+#include <toml++/toml.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "difflock/common/config.hpp"
+#include "difflock/plant/tire.hpp"
+
+namespace difflock::plant {
+
+/// `[road]` table.
+struct RoadParams {
+  std::string type = "split_mu";         ///< "split_mu", "gravel", "map", "uniform"
+  double grade_percent = 10.0;           ///< rise per run, 10 % = atan(0.1)
+  double start_m = 20.0;                 ///< road distance where the low-friction section begins
+  std::string approach_surface = "dry";  ///< surface before start_m (mu = its D)
+  // split_mu (and uniform: left_surface on both tracks)
+  std::string left_surface = "ice";
+  std::string right_surface = "wet";
+  // gravel, (4.1)
+  double gravel_mean = 0.20;
+  double gravel_std = 0.30;
+  double gravel_spacing_m = 0.1;
+  double gravel_length_m = 300.0;
+  int gravel_window = 10;
+  std::uint64_t gravel_seed_left = 1;
+  std::uint64_t gravel_seed_right = 2;
+  bool gravel_single_profile = false;
+  std::string gravel_surface = "gravel";  ///< tire shape used with mu(d)
+  // map
+  std::string map_file;             ///< CSV path (relative to the config file's folder)
+  std::string map_surface = "dry";  ///< tire shape used with the map's mu
+  bool map_loose = false;           ///< loose surface: gravel rolling resistance
+
+  friend bool operator==(const RoadParams&, const RoadParams&) = default;
+};
+
+RoadParams road_from_config(const ConfigTable& road_table);
+void to_config(const RoadParams& p, toml::table& out);
+
+enum class Track : int { left = 0, right = 1 };
+
+/// Friction seen by one tire at one point.
+struct TrackPoint {
+  double mu = 1.0;  ///< peak friction coefficient (D)
+  double B = 10.0, C = 1.9, E = 0.97;
+  bool loose = false;
+};
+
+/// A friction profile along one track: linear interpolation of samples.
+struct FrictionMap {
+  std::vector<double> d_m;  ///< strictly increasing road distance
+  std::vector<double> mu;   ///< peak friction at d_m
+  bool uniform = false;     ///< d_m evenly spaced (fast lookup)
+  double mu_at(double d) const noexcept;
+};
+
+class Road {
+ public:
+  Road() = default;
+  /// Builds a road (design time; throws InputError for a bad surface name or map file).
+  /// `base_dir` resolves a relative map_file.
+  explicit Road(const RoadParams& p, const std::filesystem::path& base_dir = {});
+
+  double grade_rad() const noexcept { return grade_rad_; }
+  double start_m() const noexcept { return start_m_; }
+  /// Friction at road distance `d_m` on `track`. Allocation-free.
+  TrackPoint at(double d_m, Track track) const noexcept;
+  const FrictionMap& map(Track track) const noexcept { return maps_[static_cast<int>(track)]; }
+  const RoadParams& params() const noexcept { return params_; }
+
+ private:
+  RoadParams params_;
+  double grade_rad_ = 0.0;
+  double start_m_ = 0.0;
+  Surface approach_;
+  Surface shape_[2];
+  FrictionMap maps_[2];
+};
+
+/// The gravel profile of (4.1) for one seed (values at d = 0, spacing, ..., length).
+/// The moving mean (MATLAB movmean with an even window: `window/2` samples before, the
+/// current one and `window/2 - 1` after) always averages `window` samples: the raw series
+/// is drawn with padding beyond both ends instead of shrinking the window there.
+std::vector<double> gravel_profile(double mean, double stddev, double spacing_m, double length_m,
+                                   int window, std::uint64_t seed);
+
+/// Reads a "distance_m,mu_left,mu_right" CSV file. Throws InputError with file and line.
+void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, FrictionMap& right);
+
+}  // namespace difflock::plant
