@@ -13,10 +13,24 @@ endif()
 option(DIFFLOCK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DIFFLOCK_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(DIFFLOCK_WERROR "Treat warnings in project code as errors" ON)
+set(DIFFLOCK_SANITIZE "" CACHE STRING
+    "Comma-separated -fsanitize= list for the whole build, e.g. address,undefined")
+option(DIFFLOCK_CHECK_INVARIANTS
+       "Check run-time invariants on every tick even when NDEBUG is set" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(DifflockModule)
+
+if(DIFFLOCK_SANITIZE)
+  # Sanitized builds keep frame pointers and stop at the first report so CTest fails.
+  add_compile_options(-fsanitize=${DIFFLOCK_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${DIFFLOCK_SANITIZE})
+endif()
+if(DIFFLOCK_CHECK_INVARIANTS)
+  add_compile_definitions(DIFFLOCK_CHECK_INVARIANTS=1)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(LAPACK REQUIRED)
