@@ -1,0 +1,2 @@
+difflock_add_module(NAME driveline SOURCES topology.cpp
+                    DEPS difflock::common)

@@ -1,0 +1,2 @@
+difflock_add_test(NAME test_driveline SOURCES test_topology.cpp
+                  LIBS difflock::driveline)
