@@ -1,0 +1,113 @@
+// Replaces glibc's allocation entry points in the test executable with counting wrappers.
+// See difflock/test/alloc_counter.hpp. The wrappers forward to glibc's internal-but-exported
+// __libc_* functions, so no dlsym bootstrapping (which itself allocates) is needed.
+
+#include "difflock/test/alloc_counter.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <cstddef>
+#include <cstdio>
+#include <cstdlib>
+
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* ptr, std::size_t size);
+void __libc_free(void* ptr);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
+void* __libc_valloc(std::size_t size);
+}
+
+namespace {
+std::atomic<std::int64_t> g_allocations{0};
+std::atomic<std::int64_t> g_deallocations{0};
+
+inline void note_allocation() noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+inline void note_free(const void* p) noexcept {
+  if (p != nullptr) g_deallocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+// The exception specifications match glibc's declarations (__THROW is noexcept in C++).
+extern "C" {
+void* malloc(std::size_t size) noexcept {
+  note_allocation();
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count, std::size_t size) noexcept {
+  note_allocation();
+  return __libc_calloc(count, size);
+}
+void* realloc(void* ptr, std::size_t size) noexcept {
+  if (size != 0) note_allocation();
+  if (size == 0 || ptr == nullptr) note_free(ptr);
+  return __libc_realloc(ptr, size);
+}
+void free(void* ptr) noexcept {
+  note_free(ptr);
+  __libc_free(ptr);
+}
+void* memalign(std::size_t alignment, std::size_t size) noexcept {
+  note_allocation();
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) noexcept {
+  note_allocation();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) noexcept {
+  note_allocation();
+  if (alignment % sizeof(void*) != 0 || (alignment & (alignment - 1)) != 0) return EINVAL;
+  void* p = __libc_memalign(alignment, size);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void* valloc(std::size_t size) noexcept {
+  note_allocation();
+  return __libc_valloc(size);
+}
+}
+
+namespace difflock::test {
+
+AllocationCounter::AllocationCounter() noexcept
+    : start_allocations_(total_allocations()), start_deallocations_(total_deallocations()) {}
+
+std::int64_t AllocationCounter::count() const noexcept {
+  return total_allocations() - start_allocations_;
+}
+
+std::int64_t AllocationCounter::deallocations() const noexcept {
+  return total_deallocations() - start_deallocations_;
+}
+
+void AllocationCounter::reset() noexcept {
+  start_allocations_ = total_allocations();
+  start_deallocations_ = total_deallocations();
+}
+
+std::int64_t total_allocations() noexcept {
+  return g_allocations.load(std::memory_order_relaxed);
+}
+std::int64_t total_deallocations() noexcept {
+  return g_deallocations.load(std::memory_order_relaxed);
+}
+
+bool allocation_counting_active() noexcept {
+  const std::int64_t before = total_allocations();
+  // volatile keeps the compiler from eliding the malloc/free pair.
+  void* volatile p = std::malloc(16);
+  std::free(p);
+  return total_allocations() > before;
+}
+
+void eigen_assert_failure(const char* condition, const char* file, int line) noexcept {
+  std::fprintf(stderr, "Eigen assertion failed: %s at %s:%d\n", condition, file, line);
+  std::abort();
+}
+
+}  // namespace difflock::test
