@@ -57,7 +57,7 @@ class ClutchEventLog {
   const ClutchEvent& operator[](int i) const noexcept {
     return events_[static_cast<std::size_t>(i)];
   }
-  ClutchEvent& last() noexcept { return events_[static_cast<std::size_t>(size_ - 1)]; }
+  const ClutchEvent& last() const noexcept { return events_[static_cast<std::size_t>(size_ - 1)]; }
   void clear() noexcept {
     size_ = 0;
     dropped_ = 0;

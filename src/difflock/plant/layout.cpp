@@ -1,7 +1,5 @@
 #include "difflock/plant/layout.hpp"
 
-#include <functional>
-
 #include "difflock/common/error.hpp"
 
 namespace difflock::plant {
@@ -14,133 +12,105 @@ int DrivelineLayout::diff_index(const std::string& n) const noexcept {
 }
 
 std::vector<std::string> layout_names() {
-  return {"4x2", "6x4", "6x6", "8x8"};
+  return driveline::builtin_layout_names();
 }
 
-namespace {
+DrivelineLayout make_layout(const std::string& name, const TruckParams& truck) {
+  return make_layout(driveline::builtin_layout(name, {"", 0, "layout"}), truck, true);
+}
 
-// Builder: shafts are created on demand; wheels are added axle by axle.
-struct Builder {
+DrivelineLayout make_layout(const driveline::Topology& topo, const TruckParams& p, bool builtin) {
+  if (topo.n_differentials() > kMaxDiffs || topo.n_wheels() > kMaxWheels ||
+      topo.n_shafts() > kMaxShafts) {
+    throw InputError("driveline '" + topo.name() + "' has " +
+                     std::to_string(topo.n_differentials()) +
+                     " differentials; the plant supports at most " + std::to_string(kMaxDiffs));
+  }
   DrivelineLayout L;
-  const TruckParams& p;
-  explicit Builder(const TruckParams& truck) : p(truck) {
-    L.shaft_inertia_kgm2.push_back(0.0);  // shaft 0: engine inertia added by Plant
+  L.name = topo.name();
+  L.n_shafts = topo.n_shafts();
+  L.shaft_inertia_kgm2.assign(static_cast<std::size_t>(L.n_shafts), 0.0);
+  const int nd = topo.n_differentials();
+  const int nw = topo.n_wheels();
+  L.wheel_shaft.resize(static_cast<std::size_t>(nw));
+  L.wheel_axle.assign(static_cast<std::size_t>(nw), -1);
+  L.wheel_side.assign(static_cast<std::size_t>(nw), 0);
+  for (int w = 0; w < nw; ++w) {
+    const int s = topo.wheel_shaft(w);
+    L.wheel_shaft[static_cast<std::size_t>(w)] = s;
+    L.shaft_inertia_kgm2[static_cast<std::size_t>(s)] = p.wheel_inertia_kgm2;
   }
-  int new_shaft(double J) {
-    L.shaft_inertia_kgm2.push_back(J);
-    return L.n_shafts++;
+  for (int d = 0; d < nd; ++d) {
+    const driveline::Differential& td = topo.differential(d);
+    Differential pd;
+    pd.name = td.name;
+    pd.input_shaft = topo.input_shaft(d);
+    pd.output_shaft[0] = driveline::Topology::output_shaft(d, 0);
+    pd.output_shaft[1] = driveline::Topology::output_shaft(d, 1);
+    pd.ratio = td.ratio;
+    if (builtin) {
+      if (td.name.rfind("iw", 0) == 0)
+        pd.ratio = p.iw_ratio;
+      else if (td.name.rfind("ia", 0) == 0)
+        pd.ratio = p.ia_ratio;
+      else if (td.name.rfind("tc", 0) == 0)
+        pd.ratio = p.transfer_case_ratio;
+    }
+    for (int b = 0; b < 2; ++b)
+      pd.branch_wheels[b] = topo.branch_wheels(d, b);
+    if (td.parent >= 0) {
+      L.shaft_inertia_kgm2[static_cast<std::size_t>(pd.input_shaft)] =
+          builtin ? p.intermediate_shaft_inertia_kgm2 : td.input_inertia_kgm2;
+    }
+    L.diffs.push_back(pd);
   }
-  // An axle with an inter-wheel differential fed by shaft `in`.
-  void driven_axle(const std::string& diff_name, int in, double offset, bool front_group) {
-    Differential d;
-    d.name = diff_name;
-    d.input_shaft = in;
-    d.ratio = p.iw_ratio;
+  // Axles.
+  std::vector<int> front, rear;
+  for (int d = 0; d < nd; ++d) {
+    const auto& td = topo.differential(d);
+    if (td.out[0].kind == driveline::Output::Kind::wheel &&
+        td.out[1].kind == driveline::Output::Kind::wheel) {
+      (td.name.rfind("iw_steer", 0) == 0 ? front : rear).push_back(d);
+    }
+  }
+  const double s = p.tandem_spacing_m;
+  const auto add_axle = [&](int d, double offset, bool front_group) {
     Axle a;
     a.offset_m = offset;
     a.driven = true;
     a.front_group = front_group;
+    const auto& td = topo.differential(d);
+    a.left_wheel = td.out[0].index;
+    a.right_wheel = td.out[1].index;
     const int axle = static_cast<int>(L.axles.size());
-    for (int side = 0; side < 2; ++side) {
-      const int wheel = L.n_wheels();
-      const int s = new_shaft(p.wheel_inertia_kgm2);
-      d.output_shaft[side] = s;
-      d.branch_wheels[side] = {wheel};
-      L.wheel_shaft.push_back(s);
-      L.wheel_axle.push_back(axle);
-      L.wheel_side.push_back(side);
-      (side == 0 ? a.left_wheel : a.right_wheel) = wheel;
-    }
+    L.wheel_axle[static_cast<std::size_t>(a.left_wheel)] = axle;
+    L.wheel_axle[static_cast<std::size_t>(a.right_wheel)] = axle;
+    L.wheel_side[static_cast<std::size_t>(a.left_wheel)] = 0;
+    L.wheel_side[static_cast<std::size_t>(a.right_wheel)] = 1;
     L.axles.push_back(a);
-    L.diffs.push_back(d);
-  }
-  // A differential between two intermediate shafts; returns the index (outputs created).
-  int split(const std::string& name, int in, double ratio) {
-    Differential d;
-    d.name = name;
-    d.input_shaft = in;
-    d.ratio = ratio;
-    d.output_shaft[0] = new_shaft(p.intermediate_shaft_inertia_kgm2);
-    d.output_shaft[1] = new_shaft(p.intermediate_shaft_inertia_kgm2);
-    L.diffs.push_back(d);
-    return L.n_diffs() - 1;
-  }
-  void undriven_axle(double offset) {
-    Axle a;
-    a.offset_m = offset;
-    a.front_group = true;
-    L.axles.push_back(a);
-  }
-  // Fills branch_wheels of the splitting differentials from their subtrees.
-  void finish() {
-    std::function<void(int, std::vector<int>&)> collect = [&](int shaft, std::vector<int>& out) {
-      for (int w = 0; w < L.n_wheels(); ++w) {
-        if (L.wheel_shaft[static_cast<std::size_t>(w)] == shaft) out.push_back(w);
-      }
-      for (const auto& d : L.diffs) {
-        if (d.input_shaft == shaft) {
-          collect(d.output_shaft[0], out);
-          collect(d.output_shaft[1], out);
-        }
-      }
-    };
-    for (auto& d : L.diffs) {
-      for (int b = 0; b < 2; ++b) {
-        d.branch_wheels[b].clear();
-        collect(d.output_shaft[b], d.branch_wheels[b]);
-      }
-    }
-  }
-};
-
-}  // namespace
-
-DrivelineLayout make_layout(const std::string& name, const TruckParams& p) {
-  Builder b(p);
-  b.L.name = name;
-  const double wb = p.wheelbase_m, s = p.tandem_spacing_m;
-  if (name == "4x2") {
-    b.undriven_axle(0.0);
-    b.driven_axle("iw", 0, -wb, false);
-  } else if (name == "6x4") {
-    b.undriven_axle(0.0);
-    const int ia = b.split("ia", 0, p.ia_ratio);
-    const int f = b.L.diffs[static_cast<std::size_t>(ia)].output_shaft[0];
-    const int r = b.L.diffs[static_cast<std::size_t>(ia)].output_shaft[1];
-    b.driven_axle("iw_front", f, -wb + 0.5 * s, false);
-    b.driven_axle("iw_rear", r, -wb - 0.5 * s, false);
-  } else if (name == "6x6") {
-    const int tc = b.split("tc", 0, p.transfer_case_ratio);
-    const int steer = b.L.diffs[static_cast<std::size_t>(tc)].output_shaft[0];
-    const int tandem = b.L.diffs[static_cast<std::size_t>(tc)].output_shaft[1];
-    b.driven_axle("iw_steer", steer, 0.0, true);
-    const int ia = b.split("ia", tandem, p.ia_ratio);
-    const int f = b.L.diffs[static_cast<std::size_t>(ia)].output_shaft[0];
-    const int r = b.L.diffs[static_cast<std::size_t>(ia)].output_shaft[1];
-    b.driven_axle("iw_front", f, -wb + 0.5 * s, false);
-    b.driven_axle("iw_rear", r, -wb - 0.5 * s, false);
-  } else if (name == "8x8") {
-    const int tc = b.split("tc", 0, p.transfer_case_ratio);
-    const int front = b.L.diffs[static_cast<std::size_t>(tc)].output_shaft[0];
-    const int rear = b.L.diffs[static_cast<std::size_t>(tc)].output_shaft[1];
-    const int iaf = b.split("ia_front", front, p.ia_ratio);
-    const int iar = b.split("ia_rear", rear, p.ia_ratio);
-    const auto out = [&](int d, int k) {
-      return b.L.diffs[static_cast<std::size_t>(d)].output_shaft[k];
-    };
-    const int s1 = out(iaf, 0), s2 = out(iaf, 1), s3 = out(iar, 0), s4 = out(iar, 1);
-    b.driven_axle("iw_1", s1, 0.0, true);
-    b.driven_axle("iw_2", s2, -s, true);
-    b.driven_axle("iw_3", s3, -0.5 * s - wb + 0.5 * s, false);
-    b.driven_axle("iw_4", s4, -0.5 * s - wb - 0.5 * s, false);
+  };
+  double front_centre = 0.0;
+  if (front.empty()) {
+    Axle steer;
+    steer.front_group = true;
+    L.axles.push_back(steer);
   } else {
-    std::string known;
-    for (const auto& n : layout_names())
-      known += (known.empty() ? "" : ", ") + n;
-    throw InputError("unknown layout '" + name + "' (known: " + known + ")");
+    for (std::size_t i = 0; i < front.size(); ++i)
+      add_axle(front[i], -s * static_cast<double>(i), true);
+    front_centre = -0.5 * s * static_cast<double>(front.size() - 1);
   }
-  b.finish();
-  return b.L;
+  const double nr = static_cast<double>(rear.size());
+  for (std::size_t j = 0; j < rear.size(); ++j) {
+    add_axle(rear[j],
+             front_centre - p.wheelbase_m + s * (0.5 * (nr - 1.0) - static_cast<double>(j)), false);
+  }
+  for (int w = 0; w < nw; ++w) {
+    if (L.wheel_axle[static_cast<std::size_t>(w)] < 0) {
+      throw InputError("driveline '" + topo.name() + "': wheel " + std::to_string(w + 1) +
+                       " is not on an axle (a differential whose outputs are both wheels)");
+    }
+  }
+  return L;
 }
 
 }  // namespace difflock::plant

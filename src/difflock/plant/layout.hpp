@@ -1,19 +1,30 @@
 #pragma once
-// Driveline layouts for the plant: a tree of differentials in shaft coordinates.
+// Driveline layouts for the plant: a tree of differentials in shaft coordinates, built
+// from a difflock::driveline::Topology (same shaft, differential and wheel indices) plus
+// the truck's geometry (axle positions, which axles are in the steer group).
 //
 // Shaft 0 is the transmission output; every other shaft is one tree edge (an intermediate
 // shaft between two differentials, or a wheel shaft). A differential with ratio N joins an
 // input shaft to two output shafts (thesis (2.6) open, (2.7) locked):
 //   open:   w_in - N/2 (w_out1 + w_out2) = 0
 //   locked: w_in - N w_out1 = 0,  w_out1 - w_out2 = 0
-// Built-in layouts (DESIGN.md section 2): "4x2", "6x4" (default), "6x6", "8x8". Wheels are
-// numbered axle by axle front to back, left before right (thesis Fig. 2.2 for the 6x4:
-// 1 front-left, 2 front-right, 3 rear-left, 4 rear-right of the tandem).
+// Built-in layouts (DESIGN.md section 2): "4x2", "6x4" (default), "6x6", "8x8", with the
+// wheel numbering of driveline/topology.hpp: the driven tandem is always wheels 1..4
+// (thesis Fig. 2.2: 1 front-left, 2 front-right, 3 rear-left, 4 rear-right), driven steer
+// axles continue the numbering. For built-in layouts the ratios and intermediate-shaft
+// inertias come from TruckParams (iw* -> iw_ratio, ia* -> ia_ratio, tc -> transfer_case_ratio);
+// a custom tree keeps its own.
+//
+// Axles: every differential whose two outputs are wheels is an axle (output a = left).
+// Differentials named "iw_steer*" form the steer (front) group at 0, -s, -2s, ... (s the
+// tandem spacing); without one an undriven steer axle sits at 0. The other driven axles
+// form the rear group, centred wheelbase_m behind the front group's centre, s apart.
 
 #include <array>
 #include <string>
 #include <vector>
 
+#include "difflock/driveline/topology.hpp"
 #include "difflock/plant/truck_params.hpp"
 
 namespace difflock::plant {
@@ -62,5 +73,10 @@ std::vector<std::string> layout_names();
 /// Builds a built-in layout with the truck's ratios, inertias and geometry. Throws
 /// InputError for an unknown name.
 DrivelineLayout make_layout(const std::string& name, const TruckParams& truck);
+/// Builds the plant layout of any topology; `builtin` = take ratios and shaft inertias from
+/// the truck (see above) instead of the topology. Throws InputError when the tree exceeds
+/// the plant's fixed capacity (kMaxDiffs differentials).
+DrivelineLayout make_layout(const driveline::Topology& topo, const TruckParams& truck,
+                            bool builtin);
 
 }  // namespace difflock::plant

@@ -35,6 +35,18 @@ constexpr double kKernelThreshold = 1e-10;
 constexpr double kEngineRequestCeiling_Nm = 1e9;
 }  // namespace
 
+LockMask to_mask(const driveline::LockSet& locks) noexcept {
+  return static_cast<LockMask>(locks.bits().to_ulong() & 0xFFFFFFFFUL);
+}
+
+driveline::LockSet to_lock_set(LockMask mask) {
+  driveline::LockSet s;
+  for (int k = 0; k < static_cast<int>(driveline::kMaxDifferentials); ++k) {
+    if (mask & (LockMask{1} << k)) s.set(k);
+  }
+  return s;
+}
+
 const char* to_string(PlantStatus s) noexcept {
   switch (s) {
     case PlantStatus::ok:
@@ -48,11 +60,18 @@ const char* to_string(PlantStatus s) noexcept {
 }
 
 Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
-    : truck_(truck), road_(road), cfg_(cfg), layout_(make_layout(cfg.layout, truck)) {
+    : truck_(truck),
+      road_(road),
+      cfg_(cfg),
+      layout_(cfg.topology ? make_layout(*cfg.topology, truck, false)
+                           : make_layout(cfg.layout, truck)) {
   if (!(cfg.h_s > 0.0) || cfg.h_s > 0.01) {
     throw InputError({"", 0, "sim.h_s"}, "plant step must be in (0, 0.01] s");
   }
   i_g_ = truck.gear_ratio(cfg.gear);
+  const double alpha = cfg.grade_on ? road.grade_rad() : 0.0;
+  sin_a_ = std::sin(alpha);
+  cos_a_ = std::cos(alpha);
   J_e_out_ = truck.engine_inertia_kgm2 * i_g_ * i_g_;
   const int ns = layout_.n_shafts;
   const int nd = layout_.n_diffs();
@@ -137,17 +156,14 @@ void Plant::update_loads() noexcept {
   // load from the front group to the rear group, shared equally by the axles of a group
   // and equally left/right. `a_` is the previous step's acceleration.
   const double g = truck_.gravity_mps2;
-  const double alpha = cfg_.grade_on ? road_.grade_rad() : 0.0;
   int n_front = 0, n_rear = 0;
   for (const Axle& ax : layout_.axles)
     (ax.front_group ? n_front : n_rear)++;
   const double front_static = truck_.steer_axle_load_kg * n_front;
   const double rear_static = truck_.mass_kg - front_static;
-  const double dFz =
-      truck_.mass_kg * (a_ + g * std::sin(alpha)) * truck_.cg_height_m / truck_.wheelbase_m;
-  const double front_axle =
-      n_front > 0 ? (front_static * g * std::cos(alpha) - dFz) / n_front : 0.0;
-  const double rear_axle = n_rear > 0 ? (rear_static * g * std::cos(alpha) + dFz) / n_rear : 0.0;
+  const double dFz = truck_.mass_kg * (a_ + g * sin_a_) * truck_.cg_height_m / truck_.wheelbase_m;
+  const double front_axle = n_front > 0 ? (front_static * g * cos_a_ - dFz) / n_front : 0.0;
+  const double rear_axle = n_rear > 0 ? (rear_static * g * cos_a_ + dFz) / n_rear : 0.0;
   for (int i = 0; i < layout_.n_wheels(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     const Axle& ax = layout_.axles[static_cast<std::size_t>(layout_.wheel_axle[k])];
@@ -170,7 +186,6 @@ void Plant::init_steady_state(double v_mps) {
   const int nw = layout_.n_wheels();
   const double r = truck_.wheel_radius_m;
   const double g = truck_.gravity_mps2;
-  const double alpha = cfg_.grade_on ? road_.grade_rad() : 0.0;
   int loose = 0;
   TrackPoint tps[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
@@ -183,10 +198,9 @@ void Plant::init_steady_state(double v_mps) {
       truck_.rolling_resistance_paved +
       (truck_.rolling_resistance_gravel - truck_.rolling_resistance_paved) * loose / nw;
   double R = 0.0;
-  if (cfg_.grade_on) R += truck_.mass_kg * g * std::sin(alpha);
+  if (cfg_.grade_on) R += truck_.mass_kg * g * sin_a_;
   if (cfg_.rolling_resistance_on) {
-    R += crr * truck_.mass_kg * g * std::cos(alpha) *
-         std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
+    R += crr * truck_.mass_kg * g * cos_a_ * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
   }
   if (cfg_.aero_on) R += 0.5 * truck_.air_density_kgpm3 * truck_.drag_area_m2 * v_ * std::fabs(v_);
   // Open differentials split torque equally, so in steady state every driven wheel carries
@@ -232,6 +246,7 @@ void Plant::init_steady_state(double v_mps) {
   crr_ = crr;
   update_outputs();
   out_.T_engine_Nm = T_out;
+  out_.engine_limit_Nm = limit;
 }
 
 void Plant::apply_locks(LockMask new_locks, double* loss_per_diff) noexcept {
@@ -279,18 +294,21 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   const double m = truck_.mass_kg;
   const int nw = layout_.n_wheels();
   const int ns = layout_.n_shafts;
-  const double alpha = cfg_.grade_on ? road_.grade_rad() : 0.0;
 
   // Actuators (held over the step).
   const double rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
   const double limit = truck_.full_load_torque_Nm(rpm) * i_g_ * truck_.gearbox_efficiency;
-  const double lagged = engine_.step(std::max(in.engine_request_Nm, 0.0));
+  // Actuator outputs enter the step as the mean of their values at both ends (trapezoid:
+  // second order for the smooth lag response instead of first order for a held value).
+  const double engine_before = engine_.output();
+  const double lagged = 0.5 * (engine_before + engine_.step(std::max(in.engine_request_Nm, 0.0)));
   const double Te = std::min(lagged, limit) - truck_.engine_drag_torque_Nm * i_g_;
   double Tb[kMaxWheels];
   double Tb_applied[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    Tb[k] = brakes_[k].step(in.brake_request_Nm[k]);
+    const double brake_before = brakes_[k].output();
+    Tb[k] = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
     // Coulomb brake friction, regularized: full torque against the rotation above
     // brake_zero_speed, fading linearly to zero at standstill, so it can never reverse a
     // wheel (the stiffness T/(J w0) is kept well inside the explicit step's stability).
@@ -323,9 +341,9 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
     Ftot += F_[static_cast<std::size_t>(i)];
   const double v_old = v_;
   double R = 0.0;
-  if (cfg_.grade_on) R += m * g * std::sin(alpha);
+  if (cfg_.grade_on) R += m * g * sin_a_;
   if (cfg_.rolling_resistance_on) {
-    R += crr_ * m * g * std::cos(alpha) * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
+    R += crr_ * m * g * cos_a_ * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
   }
   if (cfg_.aero_on) R += 0.5 * truck_.air_density_kgpm3 * truck_.drag_area_m2 * v_ * std::fabs(v_);
   v_ += h * (Ftot - R) / m;
@@ -346,11 +364,12 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   out_.work_resistance_J += -h * R * 0.5 * (v_old + v_);
 
   // Tires: loads with the previous step's acceleration, then the relaxation lag toward the
-  // Magic Formula force at the new slip (implicit Euler: unconditionally stable).
+  // Magic Formula force at the new slip (exact exponential for a held target; one
+  // exp per step, the time constant sigma / max(|v|, v_min) is the same for every tire).
   update_loads();
   const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
   const double rate = vabs / truck_.relaxation_length_m;
-  const double blend = h * rate / (1.0 + h * rate);
+  const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
     tps[k] =

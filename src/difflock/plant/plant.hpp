@@ -34,6 +34,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,9 +49,16 @@ namespace difflock::plant {
 /// Bit k set = differential k of the layout locked (requested or engaged).
 using LockMask = std::uint32_t;
 
+/// Lock masks <-> driveline::LockSet (same differential indices).
+LockMask to_mask(const driveline::LockSet& locks) noexcept;
+driveline::LockSet to_lock_set(LockMask mask);
+
 /// What the plant needs besides truck and road (chosen by the scenario / runner).
 struct PlantConfig {
-  std::string layout = "6x4";
+  std::string layout = "6x4";  ///< a built-in layout (ignored when `topology` is set)
+  /// A custom driveline tree (driveline::from_config / load_layout); its own ratios and
+  /// shaft inertias are used. Empty: the built-in `layout` with the truck's ratios.
+  std::optional<driveline::Topology> topology;
   int gear = 9;       ///< 1-based, fixed during a run
   double h_s = 1e-3;  ///< plant step; the dead times should be multiples of it
   ClutchParams clutch{};
@@ -171,6 +179,7 @@ class Plant {
   ShaftVector tau_;
   LockMask locks_ = 0;
   double t_ = 0.0, x_ = 0.0, v_ = 0.0, a_ = 0.0;
+  double sin_a_ = 0.0, cos_a_ = 1.0;  ///< grade (0 when grade_on is false)
   double crr_ = 0.0;  ///< rolling-resistance coefficient under the wheels (last step)
   std::array<double, kMaxWheels> F_{};
   std::array<double, kMaxWheels> Fz_{};

@@ -31,9 +31,13 @@ bool builtin_surface(std::string_view name, Surface& out) noexcept;
 inline constexpr const char* kSurfaceNames[] = {"dry", "wet", "snow", "ice", "gravel"};
 
 /// Normalized Magic Formula: F_x / (mu_peak F_z) for slip `kappa` (odd in kappa).
+/// Exact shortcuts keep the step cheap: with E = 1 the argument is atan(B k) itself, and
+/// with C = 2, sin(2 atan u) = 2u / (1 + u^2) (ice, snow and gravel need one atan).
 inline double magic_formula_shape(double B, double C, double E, double kappa) noexcept {
   const double bk = B * kappa;
-  return std::sin(C * std::atan(bk - E * (bk - std::atan(bk))));
+  const double u = E == 1.0 ? std::atan(bk) : bk - E * (bk - std::atan(bk));
+  if (C == 2.0) return 2.0 * u / (1.0 + u * u);
+  return std::sin(C * std::atan(u));
 }
 
 /// Steady-state longitudinal force [N] for slip `kappa`, peak friction `mu` and load `Fz_N`.

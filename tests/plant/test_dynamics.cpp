@@ -1,0 +1,252 @@
+// Driveline and vehicle dynamics: power balance, constraint drift, open/locked
+// differentials, the lock impact, steady start, other layouts, no allocation in the step.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "difflock/test/alloc_counter.hpp"
+#include "scenario.hpp"
+
+namespace difflock::plant {
+namespace {
+
+using testing::Scenario;
+
+double drift(const Plant& p) {
+  const auto& w = p.shaft_speeds_radps();
+  const Eigen::MatrixXd C = p.constraint_matrix(p.outputs().locks);
+  return (C * w).cwiseAbs().maxCoeff() / w.cwiseAbs().maxCoeff();
+}
+
+// Energy bookkeeping done by the test from the plant's outputs: the work of the applied
+// engine torque, brake torques and tire forces over each step, with the step's mean speeds.
+struct ExternalWork {
+  double total = 0.0;
+  Eigen::VectorXd w_old;
+  double v_old = 0.0;
+  std::array<double, kMaxWheels> F_old{};
+  void before(const Plant& p) {
+    w_old = p.shaft_speeds_radps();
+    v_old = p.outputs().v_mps;
+    F_old = p.outputs().F_N;
+  }
+  void after(const Plant& p) {
+    const auto& y = p.outputs();
+    const auto& w = p.shaft_speeds_radps();
+    const double h = p.h_s(), r = p.truck().wheel_radius_m;
+    total += h * y.T_engine_Nm * 0.5 * (w_old[0] + w[0]);
+    for (int i = 0; i < y.n_wheels; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const int s = p.layout().wheel_shaft[k];
+      const double wm = 0.5 * (w_old[s] + w[s]);
+      total += -h * y.T_brake_Nm[k] * (w_old[s] >= 0 ? 1.0 : -1.0) * wm;
+      total += h * F_old[k] * (-r * wm + 0.5 * (v_old + y.v_mps));
+    }
+  }
+};
+
+TEST(PowerBalance, KineticEnergyChangeEqualsWorkWithoutResistances) {
+  for (const char* road : {"split_mu", "gravel"}) {
+    RoadParams rp;
+    rp.type = road;
+    PlantConfig cfg;
+    cfg.gear = 9;
+    cfg.grade_on = cfg.rolling_resistance_on = cfg.aero_on = false;
+    Plant p(TruckParams{}, Road(rp), cfg);
+    p.init_steady_state(10.0);
+    const double e0 = p.outputs().kinetic_energy_J;
+    ExternalWork ext;
+    PlantInput in;
+    double max_drift = 0.0;
+    for (int k = 0; k < 10000; ++k) {
+      const double t = k * 1e-3;
+      in.engine_request_Nm = 3000.0 + 1500.0 * std::sin(2.0 * t);
+      in.brake_request_Nm[0] = t > 3.0 && t < 6.0 ? 4000.0 : 0.0;
+      in.brake_request_Nm[3] = t > 5.0 && t < 8.0 ? 2500.0 : 0.0;
+      ext.before(p);
+      p.step(in);
+      ext.after(p);
+      max_drift = std::max(max_drift, drift(p));
+    }
+    const auto& y = p.outputs();
+    const double dE = y.kinetic_energy_J - e0;
+    const double internal = y.work_engine_J + y.work_brake_J + y.work_tire_J + y.work_resistance_J;
+    const double scale = std::fabs(y.work_engine_J);
+    EXPECT_GT(std::fabs(dE), 1e5) << road;  // a real change was tested
+    EXPECT_EQ(y.work_resistance_J, 0.0);
+    EXPECT_LT(std::fabs(dE - ext.total) / scale, 1e-6)
+        << road << " dE " << dE << " W " << ext.total;
+    EXPECT_LT(std::fabs(dE - internal) / scale, 1e-6) << road;
+    EXPECT_LE(max_drift, 1e-9) << road;
+    EXPECT_LT(y.work_brake_J, 0.0);
+  }
+}
+
+TEST(Differentials, OpenSplitsTorqueEquallyLockedEqualizesSpeed) {
+  // On split-mu the wheels behave very differently; the open differentials still deliver
+  // equal torques to both outputs (IW: to both wheels; IA: to both intermediate shafts).
+  Scenario s;
+  Plant p = testing::make_plant(s);
+  const double h = s.h_s, Jw = p.truck().wheel_inertia_kgm2,
+               Jf = p.truck().intermediate_shaft_inertia_kgm2;
+  const double N = p.truck().iw_ratio, r = p.truck().wheel_radius_m;
+  int checked = 0;
+  Eigen::VectorXd w_old;
+  std::array<double, kMaxWheels> F_old{};
+  testing::run(p, s, 6.0, [&](Plant& q) {
+    const auto& y = q.outputs();
+    const auto& w = q.shaft_speeds_radps();
+    if (w_old.size() > 0 && y.t_s > 2.5) {
+      double T[4];
+      for (int i = 0; i < 4; ++i) {
+        const int sh = q.layout().wheel_shaft[static_cast<std::size_t>(i)];
+        T[i] = Jw * (w[sh] - w_old[sh]) / h + F_old[static_cast<std::size_t>(i)] * r;
+      }
+      EXPECT_NEAR(T[0], T[1], 1e-7 * std::fabs(T[0]));
+      EXPECT_NEAR(T[2], T[3], 1e-7 * std::fabs(T[2]));
+      const double Tf = Jf * (w[1] - w_old[1]) / h + (T[0] + T[1]) / N;
+      const double Tr = Jf * (w[2] - w_old[2]) / h + (T[2] + T[3]) / N;
+      EXPECT_NEAR(Tf, Tr, 1e-7 * std::fabs(Tf));
+      ++checked;
+    }
+    w_old = w;
+    F_old = y.F_N;
+  });
+  EXPECT_GT(checked, 3000);
+  EXPECT_GT(p.outputs().omega_radps[0] - p.outputs().omega_radps[1], 5.0);  // it did spin
+
+  Scenario locked = s;
+  locked.locks = 7;
+  Plant q = testing::make_plant(locked);
+  testing::run(q, locked, 6.0, [&](Plant& x) {
+    const auto& y = x.outputs();
+    for (int i = 1; i < 4; ++i)
+      ASSERT_NEAR(y.omega_radps[static_cast<std::size_t>(i)], y.omega_radps[0], 1e-9);
+    ASSERT_NEAR(x.shaft_speeds_radps()[0], p.truck().iw_ratio * y.omega_radps[0], 1e-8);
+  });
+}
+
+TEST(LockImpact, ConservesMomentumAboutTheConstraintAndLogsTheLoss) {
+  Scenario s;
+  Plant p = testing::make_plant(s);
+  testing::run(p, s, 4.0, [](Plant&) {});  // left wheels spinning on the ice
+  const Eigen::VectorXd w0 = p.shaft_speeds_radps();
+  const Eigen::VectorXd J = p.shaft_inertias_kgm2();
+  const double e0 = p.outputs().kinetic_energy_J;
+  ASSERT_GT(std::fabs(p.outputs().speed_difference_radps[1]), 5.0);
+  const LockMask all = 7;
+  p.force_locks(all);
+  const Eigen::VectorXd w1 = p.shaft_speeds_radps();
+  const Eigen::MatrixXd S = p.null_space(all);
+  const Eigen::VectorXd m0 = S.transpose() * J.asDiagonal() * w0;
+  const Eigen::VectorXd m1 = S.transpose() * J.asDiagonal() * w1;
+  EXPECT_LT((m0 - m1).cwiseAbs().maxCoeff(), 1e-10 * m0.cwiseAbs().maxCoeff());
+  EXPECT_LT((p.constraint_matrix(all) * w1).cwiseAbs().maxCoeff(),
+            1e-12 * w1.cwiseAbs().maxCoeff());
+  const double loss = e0 - p.outputs().kinetic_energy_J;
+  EXPECT_GT(loss, 100.0);
+  EXPECT_NEAR(p.outputs().shock_energy_J, loss, 1e-9 * e0);
+  double logged = 0.0;
+  for (int i = 0; i < p.clutch_events().size(); ++i)
+    logged += p.clutch_events()[i].shock_energy_J;
+  EXPECT_NEAR(logged, loss, 1e-9 * e0);
+  EXPECT_EQ(p.clutch_events().size(), 3);
+  // Closed-form check for the single-lock loss: the kinetic energy of the relative motion
+  // removed, (w0 - w1)^T M (w0 - w1) / 2 (Pythagoras in the M inner product).
+  const Eigen::VectorXd d = w0 - w1;
+  EXPECT_NEAR(0.5 * d.dot(J.asDiagonal() * d), loss, 1e-9 * e0);
+}
+
+TEST(SteadyStart, TruckHoldsItsSpeedOnTheApproach) {
+  for (const char* road : {"split_mu", "gravel"}) {
+    Scenario s;
+    s.road = road;
+    Plant p = testing::make_plant(s);
+    const auto y0 = p.outputs();
+    PlantInput in;
+    in.engine_request_Nm = p.steady_state_engine_torque_Nm();
+    for (int k = 0; k < 1000; ++k)
+      p.step(in);
+    const auto& y = p.outputs();
+    EXPECT_NEAR(y.v_mps, y0.v_mps, 1e-9 * y0.v_mps) << road;
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_NEAR(y.omega_radps[static_cast<std::size_t>(i)],
+                  y0.omega_radps[static_cast<std::size_t>(i)], 1e-8)
+          << road;
+    }
+    EXPECT_NEAR(y.T_engine_Nm, p.steady_state_engine_torque_Nm(), 1e-9);
+  }
+}
+
+TEST(Layouts, AllBuiltInLayoutsRunAndBalanceEnergy) {
+  for (const char* layout : {"4x2", "6x4", "6x6", "8x8"}) {
+    Scenario s;
+    s.layout = layout;
+    s.road = "gravel";
+    Plant p = testing::make_plant(s);
+    const double e0 = p.outputs().kinetic_energy_J;
+    testing::run(p, s, 8.0, [](Plant&) {});
+    const auto& y = p.outputs();
+    ASSERT_TRUE(std::isfinite(y.v_mps)) << layout;
+    EXPECT_GT(y.v_mps, 0.5) << layout;
+    const double dE = y.kinetic_energy_J - e0;
+    const double W =
+        y.work_engine_J + y.work_brake_J + y.work_tire_J + y.work_resistance_J - y.shock_energy_J;
+    EXPECT_LT(std::fabs(dE - W) / std::fabs(y.work_engine_J), 1e-6) << layout;
+    EXPECT_LE(drift(p), 1e-9) << layout;
+    // Locking everything by hand works in every layout.
+    const LockMask all = (LockMask{1} << p.layout().n_diffs()) - 1;
+    p.force_locks(all);
+    PlantInput in;
+    in.lock_request = all;
+    in.engine_request_Nm = p.outputs().T_engine_Nm;
+    for (int k = 0; k < 1000; ++k)
+      p.step(in);
+    for (int i = 1; i < y.n_wheels; ++i) {
+      EXPECT_NEAR(y.omega_radps[static_cast<std::size_t>(i)], y.omega_radps[0], 1e-9) << layout;
+    }
+  }
+}
+
+TEST(Brakes, NeverReverseAWheel) {
+  // Full brakes on every wheel, no engine: the truck and the wheels stop and no wheel
+  // turns backwards. The regularized brake (torque T w / w0 below w0) holds a residual
+  // torque tau only by a creep speed |w| <= w0 |tau| / T. At standstill the tire-force lag
+  // (time constant sigma / v_min) lets the vehicle rock by millimetres per second and the
+  // held wheels creep with it: a few mrad/s, never a reversal by the brake.
+  PlantConfig cfg;
+  cfg.grade_on = false;
+  Plant p(TruckParams{}, Road(RoadParams{}), cfg);
+  p.init_steady_state(5.0);
+  PlantInput in;
+  for (auto& b : in.brake_request_Nm)
+    b = 20000.0;
+  for (int k = 0; k < 20000; ++k) {
+    p.step(in);
+    for (int i = 0; i < 4; ++i)
+      ASSERT_GT(p.outputs().omega_radps[static_cast<std::size_t>(i)], -5e-3);
+  }
+  EXPECT_LT(std::fabs(p.outputs().v_mps), 0.05);
+}
+
+TEST(Allocation, PlantStepNeverAllocates) {
+  ASSERT_TRUE(test::allocation_counting_active());
+  Scenario s;
+  Plant p = testing::make_plant(s);
+  PlantInput in;
+  in.engine_request_Nm = p.steady_state_engine_torque_Nm();
+  in.lock_request = 1;
+  in.brake_request_Nm[0] = 3000.0;
+  test::AllocationCounter counter;
+  for (int k = 0; k < 8000; ++k)
+    p.step(in);  // crosses onto the ice, the IA lock engages
+  p.force_locks(7);
+  for (int k = 0; k < 1000; ++k)
+    p.step(in);
+  EXPECT_EQ(counter.count(), 0);
+  EXPECT_TRUE(p.outputs().locks & 1);
+}
+
+}  // namespace
+}  // namespace difflock::plant
