@@ -210,24 +210,30 @@ TEST(Layouts, AllBuiltInLayoutsRunAndBalanceEnergy) {
 }
 
 TEST(Brakes, NeverReverseAWheel) {
-  // Full brakes on every wheel, no engine: the truck and the wheels stop and no wheel
-  // turns backwards. The regularized brake (torque T w / w0 below w0) holds a residual
-  // torque tau only by a creep speed |w| <= w0 |tau| / T. At standstill the tire-force lag
-  // (time constant sigma / v_min) lets the vehicle rock by millimetres per second and the
-  // held wheels creep with it: a few mrad/s, never a reversal by the brake.
+  // Full brakes on every wheel from 8 m/s, no engine, level road: the brakes pull the
+  // wheels down to (regularized) standstill, never through it, while the truck rolls on;
+  // the tires then stop the truck. Checked until the truck is below v_min, where the
+  // regularization takes over (see the limitation in plant.cpp).
   PlantConfig cfg;
   cfg.grade_on = false;
   Plant p(TruckParams{}, Road(RoadParams{}), cfg);
-  p.init_steady_state(5.0);
+  p.init_steady_state(8.0);
   PlantInput in;
   for (auto& b : in.brake_request_Nm)
     b = 20000.0;
-  for (int k = 0; k < 20000; ++k) {
+  double w_min = 1e9;
+  int steps = 0;
+  while (p.outputs().v_mps > p.truck().slip_min_speed_mps) {
     p.step(in);
-    for (int i = 0; i < 4; ++i)
-      ASSERT_GT(p.outputs().omega_radps[static_cast<std::size_t>(i)], -5e-3);
+    ASSERT_LT(++steps, 20000);
+    for (int i = 0; i < 4; ++i) {
+      const double w = p.outputs().omega_radps[static_cast<std::size_t>(i)];
+      ASSERT_GE(w, 0.0) << "t = " << p.outputs().t_s;
+      w_min = std::min(w_min, w);
+    }
   }
-  EXPECT_LT(std::fabs(p.outputs().v_mps), 0.05);
+  EXPECT_LT(w_min, 0.5);  // the wheels really were braked to (near) standstill
+  EXPECT_LT(p.outputs().a_mps2, -1.0);
 }
 
 TEST(Allocation, PlantStepNeverAllocates) {

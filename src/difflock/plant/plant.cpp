@@ -368,6 +368,10 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   // exp per step, the time constant sigma / max(|v|, v_min) is the same for every tire).
   update_loads();
   const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
+  // Relaxation time constant sigma / max(|v|, v_min). The floor v_min keeps the lag in
+  // front of the (then very stiff, damper-like) regularized slip at standstill; without
+  // it the wheel/tire mode is unstable for the explicit step (h * Ck r^2 / (J v) >> 2).
+  // Known limitation: after a full stop the lagged force (tau = 1.2 s) rocks the truck.
   const double rate = vabs / truck_.relaxation_length_m;
   const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
   for (int i = 0; i < nw; ++i) {
