@@ -128,6 +128,18 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
   }
   for (auto& c : clutches_)
     c = DogClutch(cfg.clutch);
+  for (int k = 0; k < nd; ++k) {
+    // Clutch signal: mean wheel speed of branch 0 minus branch 1, as weights.
+    const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
+    auto& wk = dw_weight_[static_cast<std::size_t>(k)];
+    wk.fill(0.0);
+    for (int b = 0; b < 2; ++b) {
+      const double sign = b == 0 ? 1.0 : -1.0;
+      for (int w : d.branch_wheels[b]) {
+        wk[static_cast<std::size_t>(w)] += sign / static_cast<double>(d.branch_wheels[b].size());
+      }
+    }
+  }
   for (int i = 0; i < layout_.n_wheels(); ++i) {
     const int axle = layout_.wheel_axle[static_cast<std::size_t>(i)];
     wheel_offset_m_[static_cast<std::size_t>(i)] =
@@ -318,14 +330,27 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
 
   // Shaft torques and the driveline step.
   const LockSet& set = sets_[locks_];
-  ShaftVector w_old = omega_;
-  tau_.setZero(ns);
-  tau_[0] = Te;
-  for (int i = 0; i < nw; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    tau_[layout_.wheel_shaft[k]] += Tb_applied[k] - F_[k] * r;
+  // Only the transmission output and the wheel shafts carry external torque, so the
+  // update is a sum of 1 + n_wheels columns of A (no general matrix-vector product).
+  double w_old[kMaxShafts];
+  for (int s = 0; s < ns; ++s)
+    w_old[s] = omega_[s];
+  {
+    const double* A = set.A.data();
+    const Eigen::Index lda = set.A.rows();
+    double* w = omega_.data();
+    const double c0 = h * Te;
+    for (int s = 0; s < ns; ++s)
+      w[s] += c0 * A[s];
+    for (int i = 0; i < nw; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const int col = layout_.wheel_shaft[k];
+      const double c = h * (Tb_applied[k] - F_[k] * r);
+      const double* a = A + col * lda;
+      for (int s = 0; s < ns; ++s)
+        w[s] += c * a[s];
+    }
   }
-  omega_.noalias() += h * (set.A * tau_);
   if (++steps_ % kProjectEvery == 0) {
     const double scale = std::max(omega_.cwiseAbs().maxCoeff(), 1.0);
     out_.constraint_drift = (set.C * omega_).cwiseAbs().maxCoeff() / scale;
@@ -457,14 +482,11 @@ void Plant::update_outputs() noexcept {
   out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
   out_.locks = locks_;
   for (int k = 0; k < layout_.n_diffs(); ++k) {
-    const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
-    double mean[2] = {0.0, 0.0};
-    for (int b = 0; b < 2; ++b) {
-      for (int w : d.branch_wheels[b])
-        mean[b] += omega_[layout_.wheel_shaft[static_cast<std::size_t>(w)]];
-      mean[b] /= static_cast<double>(d.branch_wheels[b].size());
-    }
-    out_.speed_difference_radps[static_cast<std::size_t>(k)] = mean[0] - mean[1];
+    const auto& wk = dw_weight_[static_cast<std::size_t>(k)];
+    double dw = 0.0;
+    for (int i = 0; i < nw; ++i)
+      dw += wk[static_cast<std::size_t>(i)] * out_.omega_radps[static_cast<std::size_t>(i)];
+    out_.speed_difference_radps[static_cast<std::size_t>(k)] = dw;
   }
   out_.kinetic_energy_J = kinetic_energy();
 }

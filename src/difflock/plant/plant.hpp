@@ -184,6 +184,7 @@ class Plant {
   std::array<double, kMaxWheels> F_{};
   std::array<double, kMaxWheels> Fz_{};
   std::array<double, kMaxWheels> wheel_offset_m_{};
+  std::array<std::array<double, kMaxWheels>, kMaxDiffs> dw_weight_{};  ///< clutch signal weights
   DelayLagActuator engine_;
   std::array<DelayLagActuator, kMaxWheels> brakes_{};
   std::array<DogClutch, kMaxDiffs> clutches_{};
