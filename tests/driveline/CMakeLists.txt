@@ -1,2 +1,2 @@
-difflock_add_test(NAME test_driveline SOURCES test_topology.cpp
+difflock_add_test(NAME test_driveline SOURCES test_topology.cpp test_model.cpp
                   LIBS difflock::driveline)

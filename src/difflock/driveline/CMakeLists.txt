@@ -1,2 +1,2 @@
-difflock_add_module(NAME driveline SOURCES topology.cpp
+difflock_add_module(NAME driveline SOURCES topology.cpp model.cpp analysis.cpp
                     DEPS difflock::common)
