@@ -84,6 +84,11 @@ int numerical_rank(const Eigen::MatrixXd& a) {
 
 Eigen::VectorXd canonical_sign(const Eigen::VectorXd& v) {
   Eigen::VectorXd out = v / v.norm();
+  // Round-off dust (|x| <= kNullDust of a unit vector) is printed as an exact zero.
+  constexpr double kNullDust = 1e-13;
+  for (Eigen::Index i = 0; i < out.size(); ++i) {
+    if (std::abs(out(i)) <= kNullDust) out(i) = 0.0;
+  }
   for (Eigen::Index i = 0; i < out.size(); ++i) {
     if (std::abs(out(i)) > 1e-12) {
       if (out(i) < 0.0) out = -out;

@@ -53,7 +53,8 @@ struct Observability {
 Observability wheel_force_observability(const DrivelineModel& model);
 
 /// `v` scaled to unit length, with the sign that makes its first entry of magnitude above
-/// 1e-12 positive (so the null vector comes out as (3.17) prints it).
+/// 1e-12 positive and entries below 1e-13 set to zero (so the null vector comes out as
+/// (3.17) prints it).
 Eigen::VectorXd canonical_sign(const Eigen::VectorXd& v);
 
 /// Rank of a matrix with the relative tolerance kRankTolerance (SVD).
