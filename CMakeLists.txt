@@ -76,4 +76,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/difflockConfigVersi
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/difflockConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/difflockConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/difflock)
-install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/difflock/configs)
+# configs/ and python/ arrive with the study module; install them once they exist.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/configs)
+  install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/difflock/configs)
+endif()

@@ -13,5 +13,7 @@ target_compile_definitions(difflock_cli PRIVATE
   DIFFLOCK_INSTALLED_PYTHON_DIR="${CMAKE_INSTALL_FULL_DATADIR}/difflock/python")
 difflock_warnings(difflock_cli)
 install(TARGETS difflock_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/python/ DESTINATION ${CMAKE_INSTALL_DATADIR}/difflock/python
-        FILES_MATCHING PATTERN "*.py")
+if(EXISTS ${PROJECT_SOURCE_DIR}/python)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/python/ DESTINATION ${CMAKE_INSTALL_DATADIR}/difflock/python
+          FILES_MATCHING PATTERN "*.py")
+endif()
