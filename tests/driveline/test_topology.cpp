@@ -280,3 +280,30 @@ TEST(Constraints, NullBasisAndWheelMapForEveryLayoutAndLockSet) {
     }
   }
 }
+
+TEST(LockSet, FromConfigWithLocation) {
+  const auto d = doc("[driveline]\nlayout = \"6x4\"\nlocks = \"ia,iw_front\"\n");
+  const difflock::ConfigTable root(d);
+  const auto table = root.table("driveline");
+  const auto topo = dl::from_config(table, false);
+  const auto locks = dl::locks_from_config(topo, table, "locks");
+  table.finish();
+  EXPECT_EQ(dl::format_locks(topo, locks), "ia,iw_front");
+  const auto absent = doc("[driveline]\nlayout = \"6x4\"\n");
+  const difflock::ConfigTable root2(absent);
+  EXPECT_EQ(dl::locks_from_config(topo, root2.table("driveline"), "locks", dl::LockSet::all(topo)),
+            dl::LockSet::all(topo));
+  const auto bad = doc("[driveline]\nlayout = \"6x4\"\n\nlocks = \"ia,tc\"\n");
+  const difflock::ConfigTable root3(bad);
+  try {
+    (void)dl::locks_from_config(topo, root3.table("driveline"), "locks");
+    FAIL();
+  } catch (const difflock::InputError& e) {
+    EXPECT_EQ(e.where().line, 4);
+    EXPECT_EQ(e.where().key, "driveline.locks");
+    EXPECT_EQ(e.where().file, "layout.toml");
+  }
+  // A lock key is unknown to from_config when it finishes the table itself.
+  EXPECT_THROW((void)from_text("[driveline]\nlayout = \"6x4\"\nlocks = \"ia\"\n"),
+               difflock::InputError);
+}

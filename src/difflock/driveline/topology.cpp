@@ -293,15 +293,15 @@ Topology builtin_layout(std::string_view name, const InputLocation& where) {
                               did_you_mean(name, builtin_layout_names()));
 }
 
-Topology from_config(const ConfigTable& t) {
+Topology from_config(const ConfigTable& t, bool finish) {
   if (t.has("layout")) {
     const std::string layout = t.string("layout", "6x4");
     const InputLocation where = t.where("layout");
-    t.finish();
+    if (finish) t.finish();
     return builtin_layout(layout, where);
   }
   if (!t.has("root") && !t.has("differentials")) {
-    t.finish();
+    if (finish) t.finish();
     return builtin_layout("6x4");
   }
   if (!t.has("root")) t.fail("root", "a custom driveline needs 'root' (the first differential)");
@@ -332,7 +332,7 @@ Topology from_config(const ConfigTable& t) {
     specs.push_back(std::move(s));
   }
   diffs.finish();
-  t.finish();
+  if (finish) t.finish();
   return Topology(t.file(), root, specs, root_where);
 }
 
@@ -405,6 +405,15 @@ LockSet parse_locks(const Topology& topo, std::string_view list, const InputLoca
     start = comma + 1;
   }
   return locks;
+}
+
+LockSet locks_from_config(const Topology& topo, const ConfigTable& table, std::string_view key,
+                          const LockSet& fallback) {
+  if (!table.has(key)) {
+    (void)table.string(key, "");  // records the key as known
+    return fallback;
+  }
+  return parse_locks(topo, table.string(key, ""), table.where(key));
 }
 
 std::string format_locks(const Topology& topo, const LockSet& locks) {

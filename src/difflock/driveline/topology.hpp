@@ -147,8 +147,9 @@ std::vector<std::string> builtin_layout_names();
 Topology builtin_layout(std::string_view name, const InputLocation& where = {});
 
 /// Reads the [driveline] table (a `layout` name or a custom tree, see the header
-/// comment). An absent table gives the 6x4. Calls finish() on the table.
-Topology from_config(const ConfigTable& driveline_table);
+/// comment). An absent table gives the 6x4. Calls finish() on the table unless `finish`
+/// is false (for a caller that reads more keys of the same table, e.g. locks_from_config).
+Topology from_config(const ConfigTable& driveline_table, bool finish = true);
 /// Writes the fully explicit tree of `topo` (root + differentials) into `table`; from_config
 /// reads it back to the same tree.
 void to_config(const Topology& topo, toml::table& table);
@@ -176,6 +177,12 @@ class LockSet {
 /// Throws InputError at `where` for an unknown or repeated name (with a "did you mean").
 LockSet parse_locks(const Topology& topo, std::string_view list,
                     const InputLocation& where = {"command line", 0, "--locks"});
+/// A lock set from a config key holding a string ("none", "all", "ia,iw_rear"); `fallback`
+/// when the key is absent. Throws InputError at the key's file/line for a non-string or an
+/// unknown or repeated differential name.
+LockSet locks_from_config(const Topology& topo, const ConfigTable& table, std::string_view key,
+                          const LockSet& fallback = {});
+
 /// Comma-separated names of the locked differentials ("none" when nothing is locked).
 std::string format_locks(const Topology& topo, const LockSet& locks);
 
