@@ -65,6 +65,14 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
       cfg_(cfg),
       layout_(cfg.topology ? make_layout(*cfg.topology, truck, false)
                            : make_layout(cfg.layout, truck)) {
+  nw_ = layout_.n_wheels();
+  nd_ = layout_.n_diffs();
+  if (nw_ <= kMaxWheels) {
+    for (int i = 0; i < nw_; ++i) {
+      wshaft_[static_cast<std::size_t>(i)] = layout_.wheel_shaft[static_cast<std::size_t>(i)];
+      wside_[static_cast<std::size_t>(i)] = layout_.wheel_side[static_cast<std::size_t>(i)];
+    }
+  }
   if (!(cfg.h_s > 0.0) || cfg.h_s > 0.01) {
     throw InputError({"", 0, "sim.h_s"}, "plant step must be in (0, 0.01] s");
   }
@@ -145,6 +153,30 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
     wheel_offset_m_[static_cast<std::size_t>(i)] =
         layout_.axles[static_cast<std::size_t>(axle)].offset_m;
   }
+  // Normal-load shares. Static loads: the front (steer) group carries steer_axle_load_kg per
+  // axle, the driven rear group the rest. Pitch transfer dFz = m (a + g sin(alpha)) h_cg /
+  // wheelbase moves load from the front group to the rear group, shared equally by the
+  // axles of a group and equally left/right (a is the previous step's acceleration).
+  {
+    const double g = truck.gravity_mps2;
+    int n_front = 0, n_rear = 0;
+    for (const Axle& ax : layout_.axles)
+      (ax.front_group ? n_front : n_rear)++;
+    const double front_static = truck.steer_axle_load_kg * n_front;
+    const double rear_static = truck.mass_kg - front_static;
+    const double transfer = truck.mass_kg * truck.cg_height_m / truck.wheelbase_m;
+    for (int i = 0; i < nw_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const Axle& ax = layout_.axles[static_cast<std::size_t>(layout_.wheel_axle[k])];
+      if (ax.front_group) {
+        fz_static_N_[k] = 0.5 * front_static * g * cos_a_ / n_front;
+        fz_transfer_kg_[k] = -0.5 * transfer / n_front;
+      } else {
+        fz_static_N_[k] = 0.5 * rear_static * g * cos_a_ / n_rear;
+        fz_transfer_kg_[k] = 0.5 * transfer / n_rear;
+      }
+    }
+  }
   update_outputs();
 }
 
@@ -163,23 +195,12 @@ double Plant::kinetic_energy() const noexcept {
 }
 
 void Plant::update_loads() noexcept {
-  // Static loads: the front (steer) group carries steer_axle_load_kg per axle, the driven
-  // rear group the rest. Pitch transfer dFz = m (a + g sin(alpha)) h_cg / wheelbase moves
-  // load from the front group to the rear group, shared equally by the axles of a group
-  // and equally left/right. `a_` is the previous step's acceleration.
-  const double g = truck_.gravity_mps2;
-  int n_front = 0, n_rear = 0;
-  for (const Axle& ax : layout_.axles)
-    (ax.front_group ? n_front : n_rear)++;
-  const double front_static = truck_.steer_axle_load_kg * n_front;
-  const double rear_static = truck_.mass_kg - front_static;
-  const double dFz = truck_.mass_kg * (a_ + g * sin_a_) * truck_.cg_height_m / truck_.wheelbase_m;
-  const double front_axle = n_front > 0 ? (front_static * g * cos_a_ - dFz) / n_front : 0.0;
-  const double rear_axle = n_rear > 0 ? (rear_static * g * cos_a_ + dFz) / n_rear : 0.0;
-  for (int i = 0; i < layout_.n_wheels(); ++i) {
+  // Fz = static share * g cos(alpha) +- transfer share * m (a + g sin(alpha)) h_cg / wheelbase,
+  // with the per-wheel shares precomputed in the constructor (see there).
+  const double drive = a_ + truck_.gravity_mps2 * sin_a_;
+  for (int i = 0; i < nw_; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const Axle& ax = layout_.axles[static_cast<std::size_t>(layout_.wheel_axle[k])];
-    Fz_[k] = std::max(0.5 * (ax.front_group ? front_axle : rear_axle), 0.0);
+    Fz_[k] = std::max(fz_static_N_[k] + fz_transfer_kg_[k] * drive, 0.0);
   }
 }
 
@@ -195,15 +216,14 @@ void Plant::init_steady_state(double v_mps) {
     c.set_engaged(false);
   out_ = PlantOutputs{};
   update_loads();
-  const int nw = layout_.n_wheels();
+  const int nw = nw_;
   const double r = truck_.wheel_radius_m;
   const double g = truck_.gravity_mps2;
   int loose = 0;
   TrackPoint tps[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    tps[k] =
-        road_.at(x_ + wheel_offset_m_[k], layout_.wheel_side[k] == 0 ? Track::left : Track::right);
+    tps[k] = road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
     loose += tps[k].loose ? 1 : 0;
   }
   const double crr =
@@ -228,11 +248,10 @@ void Plant::init_steady_state(double v_mps) {
     const Surface s{tps[k].B, tps[k].C, tps[k].E, tps[k].mu, tps[k].loose};
     const double frac = std::fabs(F) / cap;
     const double kappa = std::copysign(slip_for_force_fraction(s, frac), F);
-    omega_[layout_.wheel_shaft[k]] =
-        (v_ + kappa * std::max(std::fabs(v_), truck_.slip_min_speed_mps)) / r;
+    omega_[wshaft_[k]] = (v_ + kappa * std::max(std::fabs(v_), truck_.slip_min_speed_mps)) / r;
     F_[k] = F;
   }
-  for (int k = layout_.n_diffs() - 1; k >= 0; --k) {  // children before parents
+  for (int k = nd_ - 1; k >= 0; --k) {  // children before parents
     const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
     omega_[d.input_shaft] = 0.5 * d.ratio * (omega_[d.output_shaft[0]] + omega_[d.output_shaft[1]]);
   }
@@ -240,7 +259,7 @@ void Plant::init_steady_state(double v_mps) {
   double wheel_power = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    wheel_power += F_[k] * r * omega_[layout_.wheel_shaft[k]];
+    wheel_power += F_[k] * r * omega_[wshaft_[k]];
   }
   const double T_out = omega_[0] != 0.0 ? wheel_power / omega_[0] : 0.0;
   const double drag_out = truck_.engine_drag_torque_Nm * i_g_;
@@ -265,7 +284,7 @@ void Plant::apply_locks(LockMask new_locks, double* loss_per_diff) noexcept {
   const LockMask closing = new_locks & ~locks_;
   // Close one lock at a time so the shock energy can be attributed; the composed result
   // equals the single projection onto the final set (nested M-orthogonal projections).
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const LockMask bit = LockMask{1} << k;
     if (!(closing & bit)) continue;
     const double e0 = kinetic_energy();
@@ -283,11 +302,11 @@ void Plant::apply_locks(LockMask new_locks, double* loss_per_diff) noexcept {
 void Plant::force_locks(LockMask locks) noexcept {
   double loss[kMaxDiffs] = {};
   const LockMask old = locks_;
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     clutches_[static_cast<std::size_t>(k)].set_engaged((locks & (LockMask{1} << k)) != 0);
   }
   apply_locks(locks, loss);
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const LockMask bit = LockMask{1} << k;
     const double dw = out_.speed_difference_radps[static_cast<std::size_t>(k)];
     if ((locks & bit) && !(old & bit)) log_.push({t_, k, ClutchEventKind::engaged, dw, loss[k]});
@@ -304,7 +323,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   const double r = truck_.wheel_radius_m;
   const double g = truck_.gravity_mps2;
   const double m = truck_.mass_kg;
-  const int nw = layout_.n_wheels();
+  const int nw = nw_;
   const int ns = layout_.n_shafts;
 
   // Actuators (held over the step).
@@ -324,7 +343,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
     // Coulomb brake friction, regularized: full torque against the rotation above
     // brake_zero_speed, fading linearly to zero at standstill, so it can never reverse a
     // wheel (the stiffness T/(J w0) is kept well inside the explicit step's stability).
-    const double w = omega_[layout_.wheel_shaft[k]];
+    const double w = omega_[wshaft_[k]];
     Tb_applied[k] = -Tb[k] * std::clamp(w / truck_.brake_zero_speed_radps, -1.0, 1.0);
   }
 
@@ -344,7 +363,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
       w[s] += c0 * A[s];
     for (int i = 0; i < nw; ++i) {
       const auto k = static_cast<std::size_t>(i);
-      const int col = layout_.wheel_shaft[k];
+      const int col = wshaft_[k];
       const double c = h * (Tb_applied[k] - F_[k] * r);
       const double* a = A + col * lda;
       for (int s = 0; s < ns; ++s)
@@ -378,7 +397,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   double wb = 0.0, wt = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const int s = layout_.wheel_shaft[k];
+    const int s = wshaft_[k];
     const double wm = 0.5 * (w_old[s] + omega_[s]);
     wb += Tb_applied[k] * wm;
     wt += -F_[k] * r * wm + F_[k] * 0.5 * (v_old + v_);
@@ -401,10 +420,9 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    tps[k] =
-        road_.at(x_ + wheel_offset_m_[k], layout_.wheel_side[k] == 0 ? Track::left : Track::right);
+    tps[k] = road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
     loose += tps[k].loose ? 1 : 0;
-    const double kappa = (r * omega_[layout_.wheel_shaft[k]] - v_) / vabs;
+    const double kappa = (r * omega_[wshaft_[k]] - v_) / vabs;
     const double Fss =
         tps[k].mu * Fz_[k] * magic_formula_shape(tps[k].B, tps[k].C, tps[k].E, kappa);
     F_[k] += blend * (Fss - F_[k]);
@@ -423,7 +441,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   out_.engine_limit_Nm = limit;
   LockMask next = locks_;
   double dws[kMaxDiffs] = {};
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     const LockMask bit = LockMask{1} << k;
     const ClutchState before = clutches_[kk].state();
@@ -446,7 +464,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
     const LockMask closing = next & ~locks_;
     double loss[kMaxDiffs] = {};
     apply_locks(next, loss);
-    for (int k = 0; k < layout_.n_diffs(); ++k) {
+    for (int k = 0; k < nd_; ++k) {
       if (closing & (LockMask{1} << k)) {
         log_.push({t_, k, ClutchEventKind::engaged, dws[static_cast<std::size_t>(k)],
                    loss[static_cast<std::size_t>(k)]});
@@ -462,26 +480,26 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
 }
 
 void Plant::update_outputs() noexcept {
-  const int nw = layout_.n_wheels();
+  const int nw = nw_;
   out_.t_s = t_;
   out_.x_m = x_;
   out_.v_mps = v_;
   out_.a_mps2 = a_;
   out_.n_wheels = nw;
-  out_.n_diffs = layout_.n_diffs();
+  out_.n_diffs = nd_;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    out_.omega_radps[k] = omega_[layout_.wheel_shaft[k]];
+    out_.omega_radps[k] = omega_[wshaft_[k]];
     out_.F_N[k] = F_[k];
     out_.Fz_N[k] = Fz_[k];
-    yaw += (layout_.wheel_side[k] == 0 ? -F_[k] : F_[k]);
+    yaw += (wside_[k] == 0 ? -F_[k] : F_[k]);
   }
   out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw;
   out_.engine_speed_rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
   out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
   out_.locks = locks_;
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const auto& wk = dw_weight_[static_cast<std::size_t>(k)];
     double dw = 0.0;
     for (int i = 0; i < nw; ++i)

@@ -184,6 +184,11 @@ class Plant {
   std::array<double, kMaxWheels> F_{};
   std::array<double, kMaxWheels> Fz_{};
   std::array<double, kMaxWheels> wheel_offset_m_{};
+  std::array<double, kMaxWheels> fz_static_N_{};     ///< static normal load per wheel
+  std::array<double, kMaxWheels> fz_transfer_kg_{};  ///< dFz per unit (a + g sin alpha)
+  std::array<int, kMaxWheels> wshaft_{};             ///< cached layout_.wheel_shaft
+  std::array<int, kMaxWheels> wside_{};              ///< cached layout_.wheel_side
+  int nw_ = 0, nd_ = 0;
   std::array<std::array<double, kMaxWheels>, kMaxDiffs> dw_weight_{};  ///< clutch signal weights
   DelayLagActuator engine_;
   std::array<DelayLagActuator, kMaxWheels> brakes_{};
