@@ -25,7 +25,19 @@
 // states relax toward the Magic Formula value at the new slip (implicit Euler of the lag).
 // The shaft update is exactly power-consistent (see driveline_dynamics notes in plant.cpp).
 // The normal loads of a step use the acceleration of the previous step (a one-step lag that
-// avoids an algebraic loop between load transfer and tire forces).
+// avoids an algebraic loop between load transfer and tire forces). Actuator torques enter
+// a step as the mean of the actuator outputs at its two ends. Default h = 1 ms, chosen by
+// the step-halving study in tests/plant/test_scenarios.cpp: halving h changes v and every
+// wheel speed at t = 10 s (open-loop, PI driver) by 2.1e-4 (split-mu) and 1.2e-4 (gravel)
+// relative; h = 2 ms gives 4.1e-4 / 5.7e-4.
+//
+// Locks follow the requests: a clutch closes after its engagement window (dog_clutch.hpp)
+// and opens as soon as its request bit is dropped. force_locks() closes locks at once (by
+// hand, skipping the window); keep their request bits set or the next step opens them.
+//
+// Known limitation: the force-lag tire (time constant sigma / max(|v|, v_min), 1.2 s at
+// standstill) lets a truck braked to a full stop rock back and forth for a few seconds;
+// the plant is meant for rolling trucks (v well above v_min = 0.5 m/s).
 //
 // step() is noexcept and allocation-free: the reduced-coordinate matrices of every lock set
 // of the layout are precomputed at construction.
