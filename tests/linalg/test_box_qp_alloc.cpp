@@ -1,0 +1,56 @@
+// The run-time box QP never touches the heap: counted with the malloc interposition and
+// guarded with Eigen's EIGEN_RUNTIME_NO_MALLOC (active in Release through eigen_no_malloc).
+#include "difflock/test/eigen_no_malloc.hpp"  // first: before any Eigen header
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "box_qp_problems.hpp"
+#include "difflock/linalg/box_qp.hpp"
+#include "difflock/test/alloc_counter.hpp"
+
+namespace {
+
+using difflock::linalg::BoxQpSolver;
+using difflock::linalg::BoxQpStatus;
+using difflock::linalg::solve_box_qp;
+using namespace difflock::linalg::testing;
+
+template <int N>
+void check_no_allocation() {
+  std::mt19937_64 rng(200 + N);
+  std::vector<BoxQpProblem<N>> problems;
+  for (int n = 0; n < 60; ++n) {
+    problems.push_back(
+        random_problem<N>(rng, static_cast<ProblemKind>(n % kProblemKinds), kConditions[n % 5]));
+  }
+  auto solver = std::make_unique<BoxQpSolver<N>>();
+  int optimal = 0;
+  ASSERT_TRUE(difflock::test::allocation_counting_active());
+  difflock::test::AllocationCounter counter;
+  {
+    difflock::test::EigenMallocForbidden guard;
+    for (const auto& p : problems) {
+      const auto cold = solve_box_qp<N>(p.H, p.f, p.lower, p.upper);
+      const auto& warm = solver->solve(p.H, p.f, p.lower, p.upper);
+      optimal += (cold.status == BoxQpStatus::optimal) + (warm.status == BoxQpStatus::optimal);
+    }
+    solver->reset();
+  }
+  EXPECT_EQ(counter.count(), 0);
+  EXPECT_EQ(counter.deallocations(), 0);
+  EXPECT_EQ(optimal, 2 * static_cast<int>(problems.size()));
+}
+
+TEST(BoxQpAllocation, NoHeapDuringSolveN1) {
+  check_no_allocation<1>();
+}
+TEST(BoxQpAllocation, NoHeapDuringSolveN5) {
+  check_no_allocation<5>();
+}
+TEST(BoxQpAllocation, NoHeapDuringSolveN8) {
+  check_no_allocation<8>();
+}
+
+}  // namespace
