@@ -105,3 +105,16 @@ TEST(Config, DoublesRoundTripThroughText) {
   EXPECT_EQ(ConfigTable(back).number("x", 0.0), x);
   EXPECT_EQ(ConfigTable(back).number("y", 0.0), y);
 }
+
+TEST(Config, StringArraysWithChoices) {
+  const auto d = doc("a = [\"ia\", \"iw_front\"]\nb = [\"ia\", 3]\nc = [\"iw_fron\"]\n");
+  ConfigTable root(d);
+  const std::vector<std::string> choices{"ia", "iw_front", "iw_rear"};
+  EXPECT_EQ(root.strings("a", {}, choices), (std::vector<std::string>{"ia", "iw_front"}));
+  EXPECT_EQ(root.strings("absent", {"x"}), (std::vector<std::string>{"x"}));
+  EXPECT_NE(
+      message_of([&] { root.strings("b", {}, choices); }).find("test.toml:2: key 'b': element 1"),
+      std::string::npos);
+  EXPECT_NE(message_of([&] { root.strings("c", {}, choices); }).find("did you mean 'iw_front'"),
+            std::string::npos);
+}

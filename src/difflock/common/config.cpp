@@ -278,6 +278,36 @@ std::vector<double> ConfigTable::numbers(std::string_view key, const std::vector
   return out;
 }
 
+std::vector<std::string> ConfigTable::strings(std::string_view key,
+                                              const std::vector<std::string>& fallback,
+                                              const std::vector<std::string>& choices) const {
+  const toml::node* n = get(key);
+  if (n == nullptr) return fallback;
+  std::string list;
+  for (const auto& c : choices)
+    list += (list.empty() ? "" : "|") + c;
+  const std::string each = choices.empty() ? std::string("a string") : "one of " + list;
+  if (!n->is_array())
+    fail(key, "expected an array of strings (each " + each + "), got " + type_name(*n));
+  const toml::array& arr = *n->as_array();
+  std::vector<std::string> out;
+  out.reserve(arr.size());
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const toml::node& e = arr[i];
+    if (!e.is_string()) {
+      fail(key, "element " + std::to_string(i) + ": expected " + each + ", got " + type_name(e));
+    }
+    std::string s = e.value<std::string>().value_or("");
+    if (!choices.empty() && std::find(choices.begin(), choices.end(), s) == choices.end()) {
+      const std::string hint = closest_match(s, choices);
+      fail(key, "element " + std::to_string(i) + ": expected " + each + ", got '" + s + "'" +
+                    (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
 void ConfigTable::finish() const {
   std::vector<std::string> known(known_->begin(), known_->end());
   for (const auto& [k, node] : *table_) {

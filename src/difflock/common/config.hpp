@@ -91,6 +91,9 @@ class ConfigTable {
   /// An array of numbers within `rule`; when `expected_size` > 0 it must have that length.
   std::vector<double> numbers(std::string_view key, const std::vector<double>& fallback,
                               std::size_t expected_size = 0, NumberRule rule = {}) const;
+  /// An array of strings; when `choices` is not empty each must be one of them.
+  std::vector<std::string> strings(std::string_view key, const std::vector<std::string>& fallback,
+                                   const std::vector<std::string>& choices = {}) const;
 
   /// Rejects every key of this table that no getter asked for ("did you mean ...?").
   void finish() const;
