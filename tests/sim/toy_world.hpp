@@ -22,7 +22,7 @@ struct ToyParams {
 class ToyWorld final : public PlantModel {
  public:
   explicit ToyWorld(const ToyParams& p) : p_(p) { reset(); }
-  void reset() noexcept override {
+  void reset() override {
     k_ = 0;
     held_ = {};
     tr_ = PlantTruth{};

@@ -1,4 +1,19 @@
 # sim/: the closed-loop runner, where plant and control meet (DESIGN.md section 1).
+
+# Built-in scenarios: the files in configs/scenarios/ are the one source of truth; their
+# text is compiled in (re-run on any change to them).
+file(GLOB _scenario_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/scenarios/*.toml)
+list(SORT _scenario_files)
+set(DIFFLOCK_SCENARIO_ENTRIES "")
+foreach(f ${_scenario_files})
+  get_filename_component(_name ${f} NAME_WE)
+  file(READ ${f} _text)
+  string(APPEND DIFFLOCK_SCENARIO_ENTRIES
+         "      {\"${_name}\", R\"difflock_toml(${_text})difflock_toml\"},\n")
+endforeach()
+configure_file(builtin_scenarios.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp @ONLY)
+
 difflock_add_module(NAME sim
-  SOURCES sim_config.cpp metrics.cpp trace.cpp runner.cpp
-  DEPS difflock::common nlohmann_json::nlohmann_json)
+  SOURCES sim_config.cpp metrics.cpp trace.cpp runner.cpp scenario.cpp truck_world.cpp
+          simulation.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp
+  DEPS difflock::common difflock::plant nlohmann_json::nlohmann_json)

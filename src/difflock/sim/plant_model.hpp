@@ -53,8 +53,10 @@ enum class PlantHealth : std::uint8_t {
 class PlantModel {
  public:
   virtual ~PlantModel() = default;
-  /// Back to the scenario's initial state (steady state, seeds restarted, t = 0).
-  virtual void reset() noexcept = 0;
+  /// Back to the scenario's initial state (steady state, seeds restarted, t = 0). Called
+  /// before the loop (design time for the run): may throw InputError, e.g. when the engine
+  /// cannot hold the entry speed.
+  virtual void reset() = 0;
   /// Advances the world by the plant step h with `cmd` held over the step.
   virtual PlantHealth step(const PlantCommand& cmd) noexcept = 0;
   virtual const PlantTruth& truth() const noexcept = 0;

@@ -1,0 +1,93 @@
+// `difflock simulate`: one closed-loop run -> DIR/trace.csv, DIR/metrics.json,
+// DIR/config.toml (fully resolved: `difflock simulate --scenario DIR/config.toml` reruns it
+// bit for bit). DESIGN.md section 6.
+
+#include <CLI/CLI.hpp>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "difflock/cli/commands.hpp"
+#include "difflock/common/config.hpp"
+#include "difflock/common/error.hpp"
+#include "difflock/common/output_dir.hpp"
+#include "difflock/sim/scenario.hpp"
+#include "difflock/sim/simulation.hpp"
+
+namespace difflock::cli {
+namespace {
+
+struct SimulateOptions {
+  std::string scenario = "split-mu";
+  std::string controller;
+  std::string engine_mode;
+  std::vector<std::string> sets;
+  std::string out;
+  bool no_trace = false;
+};
+
+int simulate(const SimulateOptions& o) {
+  ConfigDocument doc = sim::load_scenario(o.scenario);
+  if (!o.controller.empty()) apply_override(doc, "sim.controller=\"" + o.controller + "\"");
+  if (!o.engine_mode.empty()) {
+    if (o.controller.empty() || o.controller == "none") {
+      throw InputError({"command line", 0, "--engine-mode"},
+                       "needs a controller (--controller lqr|mpc|smc)");
+    }
+    apply_override(doc, "engine.mode=\"" + o.engine_mode + "\"");
+  }
+  sim::apply_overrides(doc, o.sets);
+  const sim::PreparedScenario prep = sim::prepare(doc);
+  const sim::RunResult r = sim::run(prep, {.record_trace = !o.no_trace});
+
+  // Only now that the run is complete does anything touch the disk.
+  StagedOutputDir out(o.out);
+  if (!o.no_trace) {
+    std::ostringstream csv;
+    r.trace.write_csv(csv);
+    write_file_atomically(out.file("trace.csv"), csv.str());
+  }
+  nlohmann::json metrics = sim::to_json(r.metrics);
+  // Wall-clock measurements: not reproducible, kept apart from the metrics proper.
+  metrics["timing"] = {{"controller_step_mean_s", r.timing.mean_s},
+                       {"controller_step_max_s", r.timing.max_s},
+                       {"ecu_ticks", r.timing.ticks}};
+  write_file_atomically(out.file("metrics.json"), metrics.dump(2) + "\n");
+  write_file_atomically(out.file("config.toml"),
+                        "# difflock simulate: fully resolved configuration; rerun with\n"
+                        "#   difflock simulate --scenario config.toml --out DIR\n" +
+                            to_toml_string(prep.resolved));
+  out.commit();
+
+  const sim::Metrics& m = r.metrics;
+  std::cout << "difflock simulate: " << prep.scenario.name << ", controller " << prep.sim.controller
+            << ": " << (m.synchronized ? "synchronized" : "failed: " + sim::failure_reason(m))
+            << " (t_final " << m.t_final_s << " s), wrote " << out.target().string() << "\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_simulate(CLI::App& app, Action& action) {
+  auto o = std::make_shared<SimulateOptions>();
+  auto* cmd = app.add_subcommand("simulate", "Run one closed-loop simulation");
+  cmd->add_option("--scenario", o->scenario,
+                  "built-in scenario (split-mu, gravel) or a scenario TOML file")
+      ->capture_default_str();
+  cmd->add_option("--controller", o->controller, "controller (default: sim.controller, none)")
+      ->check(CLI::IsMember(sim::controller_names()));
+  cmd->add_option("--engine-mode", o->engine_mode,
+                  "engine-torque mode (zero, driver-hold, free, limit-only)")
+      ->check(CLI::IsMember({"zero", "driver-hold", "free", "limit-only"}));
+  cmd->add_option("--set", o->sets, "override a configuration key: KEY=VALUE (repeatable)");
+  cmd->add_option("--out", o->out, "output directory (trace.csv, metrics.json, config.toml)")
+      ->required();
+  cmd->add_flag("--no-trace", o->no_trace, "write metrics.json and config.toml only");
+  cmd->callback([o, &action] { action = [o] { return simulate(*o); }; });
+}
+
+}  // namespace difflock::cli

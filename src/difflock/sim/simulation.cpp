@@ -1,0 +1,117 @@
+#include "difflock/sim/simulation.hpp"
+
+#include <filesystem>
+#include <limits>
+
+#include "difflock/plant/dog_clutch.hpp"
+#include "difflock/plant/driver.hpp"
+#include "difflock/plant/road.hpp"
+#include "difflock/plant/sensors.hpp"
+#include "difflock/plant/truck_params.hpp"
+#include "difflock/sim/truck_world.hpp"
+
+namespace difflock::sim {
+namespace {
+
+class NoControllerFactory final : public ControllerFactory {
+ public:
+  std::unique_ptr<EcuController> create() const override {
+    return std::make_unique<NoController>();
+  }
+};
+
+std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& root,
+                                                            const ConfigTable& sim_table,
+                                                            const std::string& name) {
+  (void)root;
+  if (name == "none") return std::make_shared<NoControllerFactory>();
+  sim_table.fail("controller", "controller '" + name +
+                                   "' is not available in this build yet (the controller core "
+                                   "is not wired into the simulator); use 'none'");
+}
+
+}  // namespace
+
+ScenarioParams scenario_from_config(const ConfigTable& t) {
+  ScenarioParams p;
+  p.name = t.string("name", p.name);
+  p.layout = t.string("layout", p.layout, {"6x4"});
+  p.gear = static_cast<int>(t.integer("gear", p.gear, 1, 32));
+  p.entry_speed_kmh = t.number("entry_speed_kmh", p.entry_speed_kmh, NumberRule{0.0, 200.0, true});
+  p.x0_m = t.number("x0_m", p.x0_m);
+  t.finish();
+  return p;
+}
+
+void to_config(const ScenarioParams& p, toml::table& o) {
+  o.insert_or_assign("name", p.name);
+  o.insert_or_assign("layout", p.layout);
+  o.insert_or_assign("gear", static_cast<int64_t>(p.gear));
+  o.insert_or_assign("entry_speed_kmh", p.entry_speed_kmh);
+  o.insert_or_assign("x0_m", p.x0_m);
+}
+
+PreparedScenario prepare(const ConfigDocument& doc) {
+  const ConfigTable root(doc);
+  PreparedScenario prep;
+  prep.scenario = scenario_from_config(root.table("scenario"));
+  const ConfigTable sim_table = root.table("sim");
+  prep.sim = sim_config_from(sim_table);
+
+  TruckWorldSetup setup;
+  setup.truck = plant::truck_from_config(root.table("truck"));
+  const ConfigTable road_table = root.table("road");
+  plant::RoadParams road = plant::road_from_config(road_table);
+  const ConfigTable clutch_table = root.table("clutch");
+  setup.plant.clutch = plant::clutch_from_config(clutch_table);
+  setup.sensors = plant::sensors_from_config(root.table("sensors"));
+  setup.driver = plant::driver_from_config(root.table("driver"));
+  prep.controller = controller_factory(root, sim_table, prep.sim.controller);
+  root.finish();
+
+  // A relative map file is relative to the file that named it; the resolved config must
+  // work from anywhere, so it gets the absolute path.
+  std::filesystem::path base_dir;
+  if (!road.map_file.empty()) {
+    const InputLocation at = road_table.where("map_file");
+    base_dir = std::filesystem::path(at.file).parent_path();
+    road.map_file = std::filesystem::absolute(base_dir / road.map_file).lexically_normal().string();
+  }
+  setup.road = std::make_shared<const plant::Road>(road, base_dir);
+  setup.plant.layout = prep.scenario.layout;
+  setup.plant.gear = prep.scenario.gear;
+  setup.plant.x0_m = prep.scenario.x0_m;
+  setup.entry_speed_mps = prep.scenario.entry_speed_kmh / 3.6;
+  setup.road_end_m = road.type == "gravel" ? road.start_m + road.gravel_length_m
+                                           : std::numeric_limits<double>::infinity();
+  auto factory = std::make_shared<TruckWorldFactory>(std::move(setup));
+  // Fail here, with the configuration's words, rather than in a run: gear out of range,
+  // an engine that cannot hold the entry speed, ...
+  (void)factory->create(prep.sim.h_s, prep.sim.lock_at_start);
+  prep.plant = factory;
+
+  toml::table t;
+  const auto put = [&](const char* name, auto&& writer) {
+    toml::table sub;
+    writer(sub);
+    prep.resolved.insert_or_assign(name, std::move(sub));
+  };
+  put("scenario", [&](toml::table& o) { to_config(prep.scenario, o); });
+  put("sim", [&](toml::table& o) { to_config(prep.sim, o); });
+  const TruckWorldSetup& s = factory->setup();
+  put("truck", [&](toml::table& o) { plant::to_config(s.truck, o); });
+  put("road", [&](toml::table& o) { plant::to_config(road, o); });
+  put("clutch", [&](toml::table& o) { plant::to_config(s.plant.clutch, o); });
+  put("sensors", [&](toml::table& o) { plant::to_config(s.sensors, o); });
+  put("driver", [&](toml::table& o) { plant::to_config(s.driver, o); });
+  prep.controller->to_config(prep.resolved);
+  return prep;
+}
+
+RunResult run(const PreparedScenario& prep, const RunOptions& options) {
+  const auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
+  const auto ecu = prep.controller->create();
+  return run_closed_loop(prep.sim, *world, *ecu, options);
+}
+
+}  // namespace difflock::sim
