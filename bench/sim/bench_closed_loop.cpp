@@ -1,0 +1,47 @@
+// Closed-loop real-time factor on one core (DESIGN.md section 8: >= 5 000x with the
+// controller; with `none` this is plant + driver + sensors + runner [+ logging]).
+//
+//   build/bench/sim/bench_sim --benchmark_counters_tabular=true
+//
+// RTF = simulated seconds per wall-clock second. World and controller are created once
+// and reused, as a sweep thread does; the run length is fixed at 20 s (the split-mu truck
+// without control has not yet stopped by then).
+
+#include <benchmark/benchmark.h>
+
+#include "difflock/sim/scenario.hpp"
+#include "difflock/sim/simulation.hpp"
+
+namespace sim = difflock::sim;
+
+namespace {
+
+void closed_loop(benchmark::State& state, const char* scenario, bool trace, bool locked) {
+  difflock::ConfigDocument doc = sim::load_scenario(scenario);
+  sim::apply_overrides(doc, {"sim.duration_s=20", "sim.end_on_lock=false"});
+  if (locked) sim::apply_overrides(doc, {"sim.lock_at_start=[\"ia\",\"iw_front\",\"iw_rear\"]"});
+  const sim::PreparedScenario prep = sim::prepare(doc);
+  auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
+  auto ecu = prep.controller->create();
+  double simulated_s = 0.0;
+  for (auto _ : state) {
+    const sim::RunResult r = sim::run_closed_loop(
+        prep.sim, *world, *ecu, {.record_trace = trace, .measure_controller_time = true});
+    benchmark::DoNotOptimize(r.metrics.t_final_s);
+    simulated_s += r.metrics.t_final_s;
+  }
+  state.counters["RTF"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(closed_loop, split_mu_none_notrace, "split-mu", false, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(closed_loop, split_mu_none_trace, "split-mu", true, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(closed_loop, split_mu_hand_locked, "split-mu", false, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(closed_loop, gravel_none_notrace, "gravel", false, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(closed_loop, gravel_none_trace, "gravel", true, false)
+    ->Unit(benchmark::kMillisecond);
