@@ -118,3 +118,13 @@ TEST(Config, StringArraysWithChoices) {
   EXPECT_NE(message_of([&] { root.strings("c", {}, choices); }).find("did you mean 'iw_front'"),
             std::string::npos);
 }
+
+TEST(Config, OverrideOfAnExistingKeyReportsTheSet) {
+  auto d = doc("[road]\nleft = \"ice\"\n");
+  difflock::apply_override(d, "road.left=slush");
+  ConfigTable road = ConfigTable(d).table("road");
+  EXPECT_EQ(message_of([&] {
+              road.string("left", "", {"ice", "wet"});
+            }),
+            "--set:1: key 'road.left': expected one of ice|wet, got 'slush'");
+}

@@ -101,10 +101,13 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
   try {
     parsed = toml::parse("v = " + value, std::string_view("--set"));
   } catch (const toml::parse_error&) {
-    // A bare word (a mode or scenario name) is a string.
+    // A bare word (a mode or scenario name) is a string. Parse it as a quoted TOML string
+    // so it carries the "--set" source like every other override.
     toml::table t;
     t.insert("v", value);
-    parsed = std::move(t);
+    std::ostringstream quoted;
+    quoted << toml::toml_formatter{t};
+    parsed = toml::parse(quoted.str(), std::string_view("--set"));
   }
   std::vector<std::string> parts;
   std::stringstream ss(key);
@@ -127,7 +130,10 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
   if (const toml::node* old = t->get(parts.back()); old != nullptr && old->is_table()) {
     throw InputError({"--set", 0, key}, "is a table; set one of its keys instead");
   }
-  t->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
+  // Erase, then insert: assigning over an existing value would keep the old value's
+  // source position, and errors must point at the --set that supplied the value.
+  t->erase(parts.back());
+  t->insert(parts.back(), std::move(*parsed.get("v")));
 }
 
 std::string to_toml_string(const toml::table& table) {

@@ -30,6 +30,19 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& r
                                    "is not wired into the simulator); use 'none'");
 }
 
+/// Errors raised after the tables were read (building the road, the plant) know their key
+/// but not where it was written: find it in the document. Errors without a key come from
+/// the combination the scenario asks for (the engine cannot hold the entry speed in this
+/// gear, ...) and are placed at `fallback_key` of [scenario].
+[[noreturn]] void relocate(const InputError& e, const ConfigTable& root, const char* fallback_key) {
+  const InputLocation& at = e.where();
+  if (!at.file.empty()) throw e;
+  std::string key = at.key.empty() ? std::string("scenario.") + fallback_key : at.key;
+  const auto dot = key.find('.');
+  if (dot == std::string::npos) throw e;
+  root.table(key.substr(0, dot)).fail(key.substr(dot + 1), e.problem());
+}
+
 }  // namespace
 
 ScenarioParams scenario_from_config(const ConfigTable& t) {
@@ -77,7 +90,16 @@ PreparedScenario prepare(const ConfigDocument& doc) {
     base_dir = std::filesystem::path(at.file).parent_path();
     road.map_file = std::filesystem::absolute(base_dir / road.map_file).lexically_normal().string();
   }
-  setup.road = std::make_shared<const plant::Road>(road, base_dir);
+  try {
+    setup.road = std::make_shared<const plant::Road>(road, base_dir);
+  } catch (const InputError& e) {
+    relocate(e, root, "name");
+  }
+  if (prep.scenario.gear > setup.truck.gear_count()) {
+    root.table("scenario")
+        .fail("gear", "expected a gear in [1, " + std::to_string(setup.truck.gear_count()) +
+                          "] of truck.gear_ratios, got " + std::to_string(prep.scenario.gear));
+  }
   setup.plant.layout = prep.scenario.layout;
   setup.plant.gear = prep.scenario.gear;
   setup.plant.x0_m = prep.scenario.x0_m;
@@ -87,10 +109,13 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   auto factory = std::make_shared<TruckWorldFactory>(std::move(setup));
   // Fail here, with the configuration's words, rather than in a run: gear out of range,
   // an engine that cannot hold the entry speed, ...
-  (void)factory->create(prep.sim.h_s, prep.sim.lock_at_start);
+  try {
+    (void)factory->create(prep.sim.h_s, prep.sim.lock_at_start);
+  } catch (const InputError& e) {
+    relocate(e, root, "entry_speed_kmh");
+  }
   prep.plant = factory;
 
-  toml::table t;
   const auto put = [&](const char* name, auto&& writer) {
     toml::table sub;
     writer(sub);

@@ -1,0 +1,149 @@
+// Scenario layer and the truck world through the runner: built-in scenarios, layering and
+// located errors, resolved config reproducing the trace bit for bit, and the closed-loop
+// physics acceptance of issue 4 (split-mu spin-up without control, climbing when locked).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "difflock/sim/scenario.hpp"
+#include "difflock/sim/simulation.hpp"
+
+namespace sim = difflock::sim;
+using difflock::ConfigDocument;
+
+namespace {
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const difflock::InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+std::string csv_of(const sim::RunResult& r) {
+  std::ostringstream os;
+  r.trace.write_csv(os);
+  return os.str();
+}
+
+sim::RunResult run_with(const char* scenario, const std::vector<std::string>& sets) {
+  ConfigDocument doc = sim::load_scenario(scenario);
+  sim::apply_overrides(doc, sets);
+  return sim::run(sim::prepare(doc));
+}
+
+std::filesystem::path temp_file(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::path(DIFFLOCK_BINARY_DIR) / "test_sim_tmp";
+  std::filesystem::create_directories(dir);
+  const auto p = dir / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+}  // namespace
+
+TEST(Scenarios, BuiltInsAreTheShippedFiles) {
+  EXPECT_EQ(sim::builtin_scenario_names(), (std::vector<std::string>{"gravel", "split-mu"}));
+  for (const auto& name : sim::builtin_scenario_names()) {
+    std::ifstream f(std::filesystem::path(DIFFLOCK_SOURCE_DIR) / "configs/scenarios" /
+                    (name + ".toml"));
+    std::stringstream ss;
+    ss << f.rdbuf();
+    EXPECT_EQ(ss.str(), std::string(*sim::builtin_scenario_text(name))) << name;
+  }
+  const sim::PreparedScenario sm = sim::prepare(sim::load_scenario("split-mu"));
+  EXPECT_EQ(sm.scenario.gear, 9);
+  EXPECT_DOUBLE_EQ(sm.scenario.entry_speed_kmh, 40.0);
+  const sim::PreparedScenario gr = sim::prepare(sim::load_scenario("gravel"));
+  EXPECT_EQ(gr.scenario.gear, 6);
+  EXPECT_DOUBLE_EQ(gr.scenario.entry_speed_kmh, 15.0);
+}
+
+TEST(Scenarios, ErrorsNameFileLineAndKey) {
+  EXPECT_NE(message_of([] { sim::load_scenario("split-nu"); }).find("did you mean 'split-mu'"),
+            std::string::npos);
+  const auto f = temp_file("bad_key.toml", "base = \"split-mu\"\n\n[truck]\nmass_kgg = 1\n");
+  EXPECT_EQ(message_of([&] { sim::prepare(sim::load_scenario(f.string())); }),
+            f.string() + ":4: key 'truck.mass_kgg': unknown key (did you mean 'mass_kg'?)");
+  // A value inherited from the built-in base keeps the built-in's name and line.
+  ConfigDocument d = sim::load_scenario(temp_file("base.toml", "base = \"gravel\"\n").string());
+  difflock::apply_override(d, "sim.h_s=0.003");
+  EXPECT_NE(message_of([&] { sim::prepare(d); }).find("--set:1: key 'sim.h_s': the plant step"),
+            std::string::npos);
+  const auto g = temp_file("bad_base.toml", "base = \"gravl\"\n");
+  EXPECT_NE(message_of([&] { sim::load_scenario(g.string()); })
+                .find(":1: key 'base': expected one of gravel|split-mu, got 'gravl' (did you mean "
+                      "'gravel'?)"),
+            std::string::npos);
+  ConfigDocument t = sim::load_scenario("split-mu");
+  difflock::apply_override(t, "lqr.q1=3");
+  EXPECT_NE(message_of([&] { sim::prepare(t); }).find("key 'lqr': unknown key"), std::string::npos);
+  ConfigDocument c = sim::load_scenario("split-mu");
+  difflock::apply_override(c, "sim.controller=smc");
+  EXPECT_NE(message_of([&] { sim::prepare(c); }).find("not available"), std::string::npos);
+}
+
+TEST(Scenarios, ResolvedConfigReproducesTheTraceBitForBit) {
+  for (const char* name : {"split-mu", "gravel"}) {
+    ConfigDocument doc = sim::load_scenario(name);
+    sim::apply_overrides(doc, {"sim.duration_s=8", "sensors.seed=11", "sim.trace_decimation=7"});
+    const sim::PreparedScenario prep = sim::prepare(doc);
+    const std::string first = csv_of(sim::run(prep));
+    const auto file =
+        temp_file(std::string(name) + "_resolved.toml", difflock::to_toml_string(prep.resolved));
+    const sim::PreparedScenario again = sim::prepare(sim::load_scenario(file.string()));
+    EXPECT_EQ(difflock::to_toml_string(again.resolved), difflock::to_toml_string(prep.resolved));
+    const std::string second = csv_of(sim::run(again));
+    EXPECT_GT(first.size(), 10000u);
+    EXPECT_EQ(first, second) << name;
+    // And the seed matters: another sensor seed gives another trace.
+    ConfigDocument other = sim::load_scenario(file.string());
+    difflock::apply_override(other, "sensors.seed=12");
+    EXPECT_NE(csv_of(sim::run(sim::prepare(other))), first);
+  }
+}
+
+TEST(Scenarios, SplitMuSpinsUpWithoutControlAndClimbsLockedByHand) {
+  // Without control the left (ice) wheels spin up and the truck loses speed on the grade.
+  const sim::RunResult open = run_with("split-mu", {"sim.duration_s=12"});
+  const auto& tr = open.trace;
+  const std::size_t last = tr.rows() - 1;
+  const auto col = [&](const char* n) { return static_cast<std::size_t>(tr.column(n)); };
+  EXPECT_GT(tr.at(last, col("omega_1")) - tr.at(last, col("omega_2")), 10.0);
+  EXPECT_GT(tr.at(last, col("omega_3")) - tr.at(last, col("omega_4")), 10.0);
+  EXPECT_LT(tr.at(last, col("v")), 40.0 / 3.6 - 2.0);
+  EXPECT_EQ(sim::failure_reason(open.metrics), "never_activated");
+  // With all three locked by hand at the start the truck holds its speed up the hill.
+  const sim::RunResult locked =
+      run_with("split-mu", {"sim.duration_s=12", "sim.end_on_lock=false",
+                            "sim.lock_at_start=[\"ia\",\"iw_front\",\"iw_rear\"]"});
+  const auto& lt = locked.trace;
+  const std::size_t l = lt.rows() - 1;
+  EXPECT_TRUE(locked.metrics.synchronized);
+  EXPECT_NEAR(lt.at(l, col("v")), 40.0 / 3.6, 0.3);
+  EXPECT_NEAR(lt.at(l, col("omega_1")), lt.at(l, col("omega_4")), 1e-6);
+  EXPECT_EQ(lt.at(l, col("lock_ia")), 1.0);
+  EXPECT_GT(lt.at(l, col("x")), 120.0);  // past the start of the split section
+}
+
+TEST(Scenarios, HandLockRequestsEngageOnlyThroughTheWindow) {
+  // The thesis's motivation: requests held from t = 0 without synchronization. The IA
+  // difference drifts slowly through the window and its clutch engages after the split
+  // section begins; the IW differences shoot through the window faster than the sleeve
+  // travel (0.2 s), so those clutches never engage and the run times out.
+  const sim::RunResult r = run_with(
+      "split-mu", {"sim.duration_s=10", "sim.lock_request=[\"ia\",\"iw_front\",\"iw_rear\"]"});
+  const sim::Metrics& m = r.metrics;
+  EXPECT_TRUE(m.activated);
+  EXPECT_EQ(m.t_start_s, 0.0);
+  EXPECT_FALSE(m.synchronized);
+  EXPECT_EQ(sim::failure_reason(m), "timeout");
+  EXPECT_GT(m.lock_times_s[0], 1.0);
+  EXPECT_TRUE(std::isnan(m.lock_times_s[1]));
+  EXPECT_TRUE(std::isnan(m.lock_times_s[2]));
+  EXPECT_GT(m.shock_energy_J, 0.0);
+}
