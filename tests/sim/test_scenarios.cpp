@@ -9,6 +9,7 @@
 
 #include "difflock/sim/scenario.hpp"
 #include "difflock/sim/simulation.hpp"
+#include "difflock/test/alloc_counter.hpp"
 
 namespace sim = difflock::sim;
 using difflock::ConfigDocument;
@@ -146,4 +147,42 @@ TEST(Scenarios, HandLockRequestsEngageOnlyThroughTheWindow) {
   EXPECT_TRUE(std::isnan(m.lock_times_s[1]));
   EXPECT_TRUE(std::isnan(m.lock_times_s[2]));
   EXPECT_GT(m.shock_energy_J, 0.0);
+}
+
+TEST(Scenarios, JerkAndEffortConvergeUnderStepHalving) {
+  // The window metrics come from the plant's true signals at the plant step; halving h
+  // must change them by little (the jerk is not step noise: a jump in a would scale 1/h).
+  double jerk[3], engine[3];
+  const char* steps[3] = {"sim.h_s=0.001", "sim.h_s=0.0005", "sim.h_s=0.00025"};
+  for (int i = 0; i < 3; ++i) {
+    ConfigDocument doc = sim::load_scenario("split-mu");
+    sim::apply_overrides(
+        doc, {steps[i], "sim.duration_s=6", "sim.lock_request=[\"ia\",\"iw_front\",\"iw_rear\"]"});
+    const sim::RunResult r = sim::run(sim::prepare(doc), {.record_trace = false});
+    jerk[i] = r.metrics.jerk_rms_mps3;
+    engine[i] = r.metrics.engine_impulse_Nms;
+    EXPECT_GT(jerk[i], 0.05);
+  }
+  EXPECT_NEAR(jerk[1], jerk[2], 0.01 * jerk[2]);
+  EXPECT_NEAR(jerk[0], jerk[2], 0.02 * jerk[2]);
+  EXPECT_NEAR(engine[1], engine[2], 1e-3 * engine[2]);
+}
+
+TEST(Scenarios, TruckLoopDoesNotAllocatePerStep) {
+  ASSERT_TRUE(difflock::test::allocation_counting_active());
+  ConfigDocument doc = sim::load_scenario("gravel");
+  sim::apply_overrides(doc, {"sim.end_on_lock=false"});
+  const sim::PreparedScenario prep = sim::prepare(doc);
+  auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
+  auto ecu = prep.controller->create();
+  std::int64_t counts[2];
+  for (int i = 0; i < 2; ++i) {
+    sim::SimConfig c = prep.sim;
+    c.duration_s = i == 0 ? 2.0 : 6.0;
+    difflock::test::AllocationCounter counter;
+    const sim::RunResult r = sim::run_closed_loop(c, *world, *ecu);
+    counts[i] = counter.count();
+    EXPECT_NEAR(r.metrics.t_final_s, c.duration_s, 1e-6);
+  }
+  EXPECT_EQ(counts[0], counts[1]);
 }
