@@ -9,6 +9,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "difflock/sim/scenario.hpp"
 #include "difflock/sim/simulation.hpp"
 
@@ -45,3 +47,25 @@ BENCHMARK_CAPTURE(closed_loop, gravel_none_notrace, "gravel", false, false)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(closed_loop, gravel_none_trace, "gravel", true, false)
     ->Unit(benchmark::kMillisecond);
+
+namespace {
+// The world alone (plant step + truth mapping), no ECU, sensors or logging: the share of
+// the closed loop that belongs to the plant.
+void world_steps_only(benchmark::State& state, const char* scenario) {
+  const sim::PreparedScenario prep = sim::prepare(sim::load_scenario(scenario));
+  auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
+  sim::PlantCommand cmd;
+  const long long steps = std::llround(20.0 / prep.sim.h_s);
+  for (auto _ : state) {
+    world->reset();
+    cmd.engine_request_Nm = 3000.0;
+    for (long long k = 0; k < steps; ++k)
+      benchmark::DoNotOptimize(world->step(cmd));
+  }
+  state.counters["RTF"] = benchmark::Counter(20.0 * static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+}
+}  // namespace
+
+BENCHMARK_CAPTURE(world_steps_only, split_mu, "split-mu")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(world_steps_only, gravel, "gravel")->Unit(benchmark::kMillisecond);
