@@ -69,3 +69,17 @@ void world_steps_only(benchmark::State& state, const char* scenario) {
 
 BENCHMARK_CAPTURE(world_steps_only, split_mu, "split-mu")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(world_steps_only, gravel, "gravel")->Unit(benchmark::kMillisecond);
+
+namespace {
+// Design-time cost of one configuration: parse the built-in text, read every table, build
+// the road (gravel: two 3 000-sample profiles) and check the truck holds the entry speed.
+void prepare_only(benchmark::State& state, const char* scenario) {
+  for (auto _ : state) {
+    const sim::PreparedScenario prep = sim::prepare(sim::load_scenario(scenario));
+    benchmark::DoNotOptimize(prep.sim.h_s);
+  }
+}
+}  // namespace
+
+BENCHMARK_CAPTURE(prepare_only, split_mu, "split-mu")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(prepare_only, gravel, "gravel")->Unit(benchmark::kMicrosecond);

@@ -3,6 +3,7 @@
 // bit for bit). DESIGN.md section 6.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -38,7 +39,9 @@ int simulate(const SimulateOptions& o) {
       throw InputError({"command line", 0, "--engine-mode"},
                        "needs a controller (--controller lqr|mpc|smc)");
     }
-    apply_override(doc, "engine.mode=\"" + o.engine_mode + "\"");
+    std::string mode = o.engine_mode;  // DESIGN spells driver-hold, the [engine] table driver_hold
+    std::replace(mode.begin(), mode.end(), '-', '_');
+    apply_override(doc, "engine.mode=\"" + mode + "\"");
   }
   sim::apply_overrides(doc, o.sets);
   const sim::PreparedScenario prep = sim::prepare(doc);
@@ -82,7 +85,8 @@ void add_simulate(CLI::App& app, Action& action) {
       ->check(CLI::IsMember(sim::controller_names()));
   cmd->add_option("--engine-mode", o->engine_mode,
                   "engine-torque mode (zero, driver-hold, free, limit-only)")
-      ->check(CLI::IsMember({"zero", "driver-hold", "free", "limit-only"}));
+      ->check(CLI::IsMember(
+          {"zero", "driver-hold", "driver_hold", "free", "limit-only", "limit_only"}));
   cmd->add_option("--set", o->sets, "override a configuration key: KEY=VALUE (repeatable)");
   cmd->add_option("--out", o->out, "output directory (trace.csv, metrics.json, config.toml)")
       ->required();
