@@ -3,6 +3,6 @@ difflock_add_test(NAME test_sim_core
   LIBS difflock::sim difflock::test_support nlohmann_json::nlohmann_json)
 difflock_add_test(NAME test_sim_scenarios
   SOURCES test_scenarios.cpp
-  LIBS difflock::sim difflock::test_support)
+  LIBS difflock::sim difflock::test_support Threads::Threads)
 difflock_add_test(NAME test_simulate_cli SOURCES test_simulate_cli.cpp)
 add_dependencies(test_simulate_cli difflock_cli)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "difflock/sim/scenario.hpp"
 #include "difflock/sim/simulation.hpp"
@@ -185,4 +186,20 @@ TEST(Scenarios, TruckLoopDoesNotAllocatePerStep) {
     EXPECT_NEAR(r.metrics.t_final_s, c.duration_s, 1e-6);
   }
   EXPECT_EQ(counts[0], counts[1]);
+}
+
+TEST(Scenarios, OnePreparedScenarioRunsConcurrently) {
+  // Re-entrancy: threads sharing one PreparedScenario get exactly the sequential result.
+  ConfigDocument doc = sim::load_scenario("gravel");
+  sim::apply_overrides(doc, {"sim.duration_s=5"});
+  const sim::PreparedScenario prep = sim::prepare(doc);
+  const std::string expected = csv_of(sim::run(prep));
+  std::vector<std::string> got(4);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < got.size(); ++i)
+    threads.emplace_back([&, i] { got[i] = csv_of(sim::run(prep)); });
+  for (auto& t : threads)
+    t.join();
+  for (const auto& g : got)
+    EXPECT_EQ(g, expected);
 }
