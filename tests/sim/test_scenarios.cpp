@@ -203,3 +203,23 @@ TEST(Scenarios, OnePreparedScenarioRunsConcurrently) {
   for (const auto& g : got)
     EXPECT_EQ(g, expected);
 }
+
+TEST(Scenarios, RoadsAgreeWithThePlantsRoadFiles) {
+  // configs/roads/<road>.toml (plant) and the [road] of each built-in scenario describe the
+  // same thesis road: the resolved road tables must agree, so the two cannot drift apart.
+  const std::pair<const char*, const char*> pairs[] = {{"split-mu", "split_mu"},
+                                                       {"gravel", "gravel"}};
+  for (const auto& [scenario, road] : pairs) {
+    const sim::PreparedScenario prep = sim::prepare(sim::load_scenario(scenario));
+    ConfigDocument doc = sim::load_scenario(scenario);
+    ConfigDocument road_doc =
+        difflock::load_config_file(std::filesystem::path(DIFFLOCK_SOURCE_DIR) / "configs/roads" /
+                                   (std::string(road) + ".toml"));
+    doc.root.erase("road");
+    sim::merge_into(doc.root, std::move(road_doc.root));
+    const sim::PreparedScenario from_road_file = sim::prepare(doc);
+    EXPECT_EQ(difflock::to_toml_string(*from_road_file.resolved["road"].as_table()),
+              difflock::to_toml_string(*prep.resolved["road"].as_table()))
+        << scenario;
+  }
+}
