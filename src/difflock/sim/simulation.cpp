@@ -133,6 +133,19 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   return prep;
 }
 
+PreparedScenario with_controller(const PreparedScenario& base,
+                                 std::shared_ptr<const ControllerFactory> controller,
+                                 const std::string& controller_name) {
+  PreparedScenario p = base;
+  p.controller = std::move(controller);
+  p.sim.controller = controller_name;
+  toml::table sim_table;
+  to_config(p.sim, sim_table);
+  p.resolved.insert_or_assign("sim", std::move(sim_table));
+  p.controller->to_config(p.resolved);
+  return p;
+}
+
 RunResult run(const PreparedScenario& prep, const RunOptions& options) {
   const auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
   const auto ecu = prep.controller->create();

@@ -17,6 +17,9 @@
 //   auto ecu = prep.controller->create();
 //   for (...) sim::run_closed_loop(prep.sim, *world, *ecu, {.record_trace = false});
 //
+// For a tuning sweep, prepare the scenario once and swap only the controller:
+//   sim::PreparedScenario tuned = sim::with_controller(prep, my_factory, "smc");
+//
 // `resolved` is the fully resolved configuration (every key of every module, defaults
 // included); written as config.toml and loaded again it reproduces the run bit for bit.
 
@@ -69,6 +72,12 @@ struct PreparedScenario {
 
 /// All design-time work for one configuration. Throws InputError (file, line, key).
 PreparedScenario prepare(const ConfigDocument& doc);
+
+/// `base` with another controller (a sweep's tuning): the world factory (truck, road,
+/// sensors) is shared, not rebuilt; the controller's tables in `resolved` are rewritten.
+PreparedScenario with_controller(const PreparedScenario& base,
+                                 std::shared_ptr<const ControllerFactory> controller,
+                                 const std::string& controller_name);
 
 /// One closed-loop run with a fresh world and controller.
 RunResult run(const PreparedScenario& prep, const RunOptions& options = {});
