@@ -14,9 +14,9 @@ TEST(Coupling, MatchesClosedForms2_17And2_19) {
   for (double k : dl::log_grid(1e-3, 1e4, 29)) {
     const auto c = dl::coupling_at(topo, k);
     // With J_e^eqv = k J_w the closed forms depend on k only.
-    const double open = -k / (3 * k + 16);              // (2.17)
-    const double beta = -(k + 2) / (k + 6);             // (2.19)
-    const double delta = 2.0 / (k + 6);                 // (2.19)
+    const double open = -k / (3 * k + 16);   // (2.17)
+    const double beta = -(k + 2) / (k + 6);  // (2.19)
+    const double delta = 2.0 / (k + 6);      // (2.19)
     EXPECT_NEAR(c.open_ratio, open, 1e-12 * std::max(1e-3, std::abs(open))) << k;
     EXPECT_NEAR(c.locked_beta_ratio, beta, 1e-12) << k;
     EXPECT_NEAR(c.locked_delta_ratio, delta, 1e-12) << k;
@@ -31,7 +31,7 @@ TEST(Coupling, MatchesClosedForms2_17And2_19) {
 
 TEST(Coupling, OpenRatioLimits) {
   const auto topo = dl::builtin_layout("6x4");
-  EXPECT_LT(std::abs(dl::coupling_at(topo, 1e-8).open_ratio), 1e-9);  // -> 0 as k -> 0
+  EXPECT_LT(std::abs(dl::coupling_at(topo, 1e-8).open_ratio), 1e-9);     // -> 0 as k -> 0
   EXPECT_NEAR(dl::coupling_at(topo, 1e9).open_ratio, -1.0 / 3.0, 1e-8);  // |.| -> 1/3
   // Monotone in magnitude on the Fig. 2.10 grid, always below 1/3.
   double prev = 0.0;
@@ -53,8 +53,8 @@ TEST(Coupling, NeedsSixByFourShape) {
 
 TEST(Observability, RanksAndNullVector3_17) {
   const auto topo = dl::builtin_layout("6x4");
-  for (const dl::ModelParams& p : {dl::ModelParams{}, dl::ModelParams{3.0, 80.0, 0.45},
-                                   dl::ModelParams{200.0, 20.0, 0.6}}) {
+  for (const dl::ModelParams& p :
+       {dl::ModelParams{}, dl::ModelParams{3.0, 80.0, 0.45}, dl::ModelParams{200.0, 20.0, 0.6}}) {
     const auto open = dl::wheel_force_observability(dl::derive_model(topo, {}, p));
     EXPECT_EQ(open.rank, 8);
     EXPECT_EQ(open.null_space.cols(), 0);
@@ -79,9 +79,9 @@ TEST(Observability, OtherLayoutsLoseOneDirectionPerLock) {
     const auto topo = dl::builtin_layout(name);
     const int n = topo.n_wheels();
     EXPECT_EQ(dl::wheel_force_observability(dl::derive_model(topo, {}, {})).rank, 2 * n) << name;
-    EXPECT_EQ(dl::wheel_force_observability(dl::derive_model(topo, dl::LockSet::all(topo), {}))
-                  .rank,
-              n + 1)
+    EXPECT_EQ(
+        dl::wheel_force_observability(dl::derive_model(topo, dl::LockSet::all(topo), {})).rank,
+        n + 1)
         << name;
   }
 }

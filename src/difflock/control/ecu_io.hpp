@@ -62,4 +62,34 @@ struct EcuOutput {
   AbortReason abort_reason = AbortReason::none;
 };
 
+/// Outcome of the controller's step at one tick (EcuDiagnostics::controller_status).
+enum class ControllerStatus : std::uint8_t {
+  idle,               ///< not asked to command this tick (inactive, done or aborted)
+  ok,                 ///< solved; every request strictly inside or exactly at its limits
+  saturated,          ///< LQR: the unconstrained law was clipped to the limits
+  qp_max_iterations,  ///< QP hit its iteration cap; the (feasible) iterate was used
+  qp_failed,          ///< QP not convex or bad data: safe output (brakes 0, engine at its floor)
+  bad_input,          ///< non-finite estimate/reference or an empty box: safe output
+};
+
+/// What the ECU knew and decided at one tick, for logging (trace.csv est_*, ref_*, req_*).
+/// Transformed quantities use the open layout [avg, ia, iw_front, iw_rear]; the ia entries
+/// are 0 while the IA is locked.
+struct EcuDiagnostics {
+  std::array<double, 4> est_omega_radps{};  ///< estimated transformed wheel speeds
+  std::array<double, 4> est_force_N{};      ///< estimated transformed tire forces
+  double est_speed_mps = 0.0;               ///< estimated vehicle speed
+  double est_accel_mps2 = 0.0;              ///< model acceleration 4 F_avg/m − g sin α
+  std::array<double, 4> ref_omega_radps{};  ///< references (0 where not controlled)
+  double ref_avg_rate_radps2 = 0.0;         ///< d/dt of the average-speed reference (3.72)
+  std::array<double, 5> u_min{};            ///< limits given to the controller [u_e, u_b1..4]
+  std::array<double, 5> u_max{};
+  std::array<double, 5> u_request{};  ///< the controller's answer (0 when idle)
+  ControllerStatus controller_status = ControllerStatus::idle;
+  int qp_iterations = 0;         ///< QP iterations this tick (MPC/SMC/LQR ff)
+  bool estimate_held = false;    ///< estimator skipped a non-finite sample
+  bool ia_locked_model = false;  ///< the IA-locked model is in use
+  double t_active_s = 0.0;       ///< time since activation (0 while inactive)
+};
+
 }  // namespace difflock::control

@@ -1,0 +1,82 @@
+#pragma once
+// The controllers' common interface (thesis ch. 3): one fixed-size step per tick,
+//     estimate (ω̃, F̃) + references + limits  ->  torque requests u = [u_e, u_b1..u_b4] (N m),
+// for either configuration: N = 4 transformed states with the IA open
+// ([avg, ia, iw_front, iw_rear]) or N = 3 with it locked ([avg, iw_front, iw_rear]).
+//
+// Design time (construction): dynamic sizes, may throw (bad tuning -> InputError, an
+// unsolvable Riccati equation -> std::runtime_error). Run time (step): noexcept, no heap
+// allocation, every request finite and inside [u_min, u_max]; failures are reported as
+// ControllerStatus together with a safe output (brakes 0, engine at the bound nearest 0).
+//
+// Weight mapping (§4.4.2): with the IA open q2 weighs ω_ia (the differential being
+// synchronized) and q3 both IW differences; once the IA locks q2 weighs both IW
+// differences. The same mapping holds for the LQR integral weights (q4..q6 follow q1..q3),
+// the MPC weights and the SMC gains and weights.
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <memory>
+
+#include "difflock/control/ecu_io.hpp"
+#include "difflock/control/tuning.hpp"
+#include "difflock/estimation/model.hpp"
+
+namespace difflock::control {
+
+using estimation::kInputs;
+using Vec5 = Eigen::Matrix<double, kInputs, 1>;
+
+/// Everything a controller needs at one tick, in the layout of its configuration.
+template <int N>
+struct ControlProblem {
+  Eigen::Matrix<double, N, 1> omega = Eigen::Matrix<double, N, 1>::Zero();  ///< ω̃ estimate
+  Eigen::Matrix<double, N, 1> force = Eigen::Matrix<double, N, 1>::Zero();  ///< F̃ estimate, N
+  Eigen::Matrix<double, N, 1> ref = Eigen::Matrix<double, N, 1>::Zero();    ///< ω̃ references
+  double ref_avg_rate = 0.0;  ///< d/dt of the average reference, rad/s² (SMC (3.72))
+  Vec5 u_min = Vec5::Zero();  ///< lower limits [u_e, u_b1..u_b4]
+  Vec5 u_max = Vec5::Zero();  ///< upper limits
+};
+
+/// Result details of one step (beyond the request itself).
+struct StepInfo {
+  ControllerStatus status = ControllerStatus::idle;
+  int qp_iterations = 0;
+};
+
+class SyncController {
+ public:
+  virtual ~SyncController() = default;
+  virtual ControllerKind kind() const noexcept = 0;
+  /// IA open (N = 4).
+  virtual StepInfo step(const ControlProblem<4>& p, Vec5& u) noexcept = 0;
+  /// IA locked (N = 3).
+  virtual StepInfo step(const ControlProblem<3>& p, Vec5& u) noexcept = 0;
+  /// Clears the internal state (integrators, QP warm starts) before a new activation.
+  virtual void reset() noexcept = 0;
+};
+
+/// Builds the controller of `config.controller` for the two models (open, IA locked) and
+/// the ECU period Ts. Returns nullptr for ControllerKind::none. Validates `config`.
+std::unique_ptr<SyncController> make_controller(const ControlConfig& config,
+                                                const estimation::TransformedModel& open,
+                                                const estimation::TransformedModel& locked,
+                                                double Ts_s);
+
+/// Per-state weights of a configuration from (avg, primary, secondary) (§4.4.2).
+Eigen::VectorXd map_weights(int n_states, double w_avg, double w_primary, double w_secondary);
+
+/// True when the problem data are finite and u_min ≤ u_max.
+template <int N>
+bool problem_ok(const ControlProblem<N>& p) noexcept {
+  return p.omega.allFinite() && p.force.allFinite() && p.ref.allFinite() &&
+         std::isfinite(p.ref_avg_rate) && p.u_min.allFinite() && p.u_max.allFinite() &&
+         (p.u_min.array() <= p.u_max.array()).all();
+}
+
+/// The safe output: each request at the bound nearest zero (brakes released, engine at
+/// its floor); zero where the bounds themselves are unusable.
+void safe_output(const Vec5& u_min, const Vec5& u_max, Vec5& u) noexcept;
+
+}  // namespace difflock::control

@@ -1,0 +1,170 @@
+#include "difflock/control/ecu.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace difflock::control {
+
+namespace {
+constexpr int kLockedLayout[3] = {0, 2, 3};
+}
+
+estimation::TransformedModel ecu_model(const estimation::VehicleParams& vehicle, bool ia_locked) {
+  return estimation::derived_six_by_four_model(vehicle, ia_locked);
+}
+
+Ecu::Ecu(const EcuDesign& design)
+    : design_(design),
+      open_(ecu_model(design.vehicle, false)),
+      locked_(ecu_model(design.vehicle, true)),
+      estimator_(open_, locked_, design.vehicle, design.estimator, design.Ts_s),
+      supervisor_(design.config.supervisor, design.vehicle.wheel_radius_m),
+      controller_(make_controller(design.config, open_, locked_, design.Ts_s)) {}
+
+std::unique_ptr<Ecu> make_ecu(const EcuDesign& design) {
+  return std::make_unique<Ecu>(design);
+}
+
+void Ecu::reset() noexcept {
+  estimator_.reset();
+  supervisor_.reset();
+  if (controller_) controller_->reset();
+  last_brakes_.setZero();
+  last_override_ = false;
+  diag_ = EcuDiagnostics{};
+}
+
+void Ecu::limits(const EcuInput& in, double hold_Nm, Vec5& lo, Vec5& hi) const noexcept {
+  const double emax =
+      std::isfinite(in.engine_max_torque_Nm) ? std::max(0.0, in.engine_max_torque_Nm) : 0.0;
+  const double driver = std::isfinite(in.driver_engine_request_Nm)
+                            ? std::clamp(in.driver_engine_request_Nm, 0.0, emax)
+                            : 0.0;
+  double elo = 0.0;
+  double ehi = 0.0;
+  switch (design_.config.engine.mode) {
+    case EngineMode::zero:
+      break;
+    case EngineMode::driver_hold:
+      elo = ehi = std::isfinite(hold_Nm) ? std::clamp(hold_Nm, 0.0, emax) : 0.0;
+      break;
+    case EngineMode::free:
+      ehi = emax;
+      break;
+    case EngineMode::limit_only:
+      ehi = driver;
+      break;
+  }
+  lo(0) = elo;
+  hi(0) = ehi;
+  for (int i = 1; i < kInputs; ++i) {
+    lo(i) = 0.0;
+    hi(i) = design_.vehicle.brake_capacity_Nm;
+  }
+}
+
+void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
+  // 1. Estimator: torques applied over the last period.
+  Eigen::Matrix<double, estimation::kWheels + 1, 1> y;
+  for (int i = 0; i < estimation::kWheels; ++i)
+    y(i) = in.wheel_speed_radps[static_cast<std::size_t>(i)];
+  y(estimation::kWheels) = in.speed_mps;
+  Vec5 u_applied = last_brakes_;
+  u_applied(0) = in.engine_torque_Nm;
+  const bool ia_locked = in.lock_engaged[static_cast<std::size_t>(Diff::ia)];
+  const auto est_status = estimator_.update(y, u_applied, in.grade_rad, ia_locked);
+  const estimation::TireForceEstimate& est = estimator_.estimate();
+
+  // 2. Supervisor.
+  SupervisorInput sin;
+  sin.t_s = in.t_s;
+  sin.wheel_speed_radps = in.wheel_speed_radps;
+  sin.speed_mps = in.speed_mps;
+  sin.lock_engaged = in.lock_engaged;
+  sin.driver_engine_request_Nm = in.driver_engine_request_Nm;
+  sin.est_omega = est.omega;
+  sin.est_speed_mps = est.speed_mps;
+  sin.est_accel_mps2 = est.accel_mps2;
+  SupervisorOutput sup;
+  supervisor_.step(sin, sup);
+  if (sup.controlling && !estimator_.initialized())
+    supervisor_.abort(AbortReason::wheel_speed_fault, sin, sup);
+
+  // 3. Controller.
+  Vec5 lo, hi;
+  limits(in, sup.driver_hold_Nm, lo, hi);
+  Vec5 u = Vec5::Zero();
+  StepInfo info;
+  const bool commanding = sup.controlling && controller_ != nullptr;
+  if (commanding) {
+    if (!last_override_) controller_->reset();  // fresh activation
+    if (!est.ia_locked) {
+      ControlProblem<4> p;
+      p.omega = est.omega;
+      p.force = est.force;
+      p.ref = sup.ref;
+      p.ref_avg_rate = sup.ref_avg_rate;
+      p.u_min = lo;
+      p.u_max = hi;
+      info = controller_->step(p, u);
+    } else {
+      ControlProblem<3> p;
+      for (int i = 0; i < 3; ++i) {
+        p.omega(i) = est.omega(kLockedLayout[i]);
+        p.force(i) = est.force(kLockedLayout[i]);
+        p.ref(i) = sup.ref(kLockedLayout[i]);
+      }
+      p.ref_avg_rate = sup.ref_avg_rate;
+      p.u_min = lo;
+      p.u_max = hi;
+      info = controller_->step(p, u);
+    }
+    if (info.status == ControllerStatus::qp_failed || info.status == ControllerStatus::bad_input) {
+      supervisor_.abort(AbortReason::controller_fault, sin, sup);
+    }
+  }
+  const bool override_now = sup.controlling && controller_ != nullptr;
+
+  // 4. Output.
+  out.phase = sup.phase;
+  out.abort_reason = sup.abort_reason;
+  out.lock_request = sup.lock_request;
+  out.engine_override = override_now;
+  if (override_now) {
+    out.engine_request_Nm = u(0);
+    for (int i = 0; i < kDrivenWheels; ++i)
+      out.brake_request_Nm[static_cast<std::size_t>(i)] = u(i + 1);
+  } else {
+    out.engine_request_Nm = std::isfinite(in.driver_engine_request_Nm)
+                                ? std::max(0.0, in.driver_engine_request_Nm)
+                                : 0.0;
+    out.brake_request_Nm.fill(0.0);
+  }
+  for (int i = 1; i < kInputs; ++i)
+    last_brakes_(i) = out.brake_request_Nm[static_cast<std::size_t>(i - 1)];
+  last_override_ = override_now;
+
+  // Diagnostics.
+  for (int i = 0; i < 4; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    diag_.est_omega_radps[k] = est.omega(i);
+    diag_.est_force_N[k] = est.force(i);
+    diag_.ref_omega_radps[k] = sup.ref(i);
+  }
+  diag_.est_speed_mps = est.speed_mps;
+  diag_.est_accel_mps2 = est.accel_mps2;
+  diag_.ref_avg_rate_radps2 = sup.ref_avg_rate;
+  for (int i = 0; i < kInputs; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    diag_.u_min[k] = lo(i);
+    diag_.u_max[k] = hi(i);
+    diag_.u_request[k] = commanding ? u(i) : 0.0;
+  }
+  diag_.controller_status = commanding ? info.status : ControllerStatus::idle;
+  diag_.qp_iterations = info.qp_iterations;
+  diag_.estimate_held = est_status == estimation::EstimatorStatus::held;
+  diag_.ia_locked_model = est.ia_locked;
+  diag_.t_active_s = sup.t_active_s;
+}
+
+}  // namespace difflock::control

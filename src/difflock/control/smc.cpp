@@ -1,0 +1,71 @@
+#include "difflock/control/smc.hpp"
+
+#include <algorithm>
+
+namespace difflock::control {
+
+namespace {
+
+template <int N, class C>
+void fill(C& c, const estimation::TransformedModel& m, const SmcTuning& t) {
+  estimation::validate_model(m);
+  const Eigen::VectorXd q = map_weights(N, t.q[0], t.q[1], t.q[2]);
+  const Eigen::MatrixXd M = m.B_t.transpose() * q.asDiagonal();
+  c.M = M;
+  c.H = M * m.B_t;
+  c.H.diagonal().array() += t.effort_eps;
+  c.G = m.G_t;
+  c.k = map_weights(N, t.k[0], t.k[1], t.k[2]);
+}
+
+}  // namespace
+
+SmcController::SmcController(const SmcTuning& tuning, const estimation::TransformedModel& open,
+                             const estimation::TransformedModel& locked)
+    : inv_phi_(1.0 / tuning.phi_radps) {
+  fill<4>(c4_, open, tuning);
+  fill<3>(c3_, locked, tuning);
+}
+
+template <int N>
+StepInfo SmcController::run(const ControlProblem<N>& p, const Config<N>& c, Vec5& u) noexcept {
+  StepInfo info;
+  if (!problem_ok(p)) {
+    safe_output(p.u_min, p.u_max, u);
+    info.status = ControllerStatus::bad_input;
+    return info;
+  }
+  Eigen::Matrix<double, N, 1> rhs = c.G * p.force;
+  rhs(0) -= p.ref_avg_rate;
+  for (int i = 0; i < N; ++i) {
+    const double s = (p.omega(i) - p.ref(i)) * inv_phi_;
+    rhs(i) += c.k(i) * std::clamp(s, -1.0, 1.0);
+  }
+  const Vec5 f = c.M * rhs;
+  const auto& res = qp_.solve(c.H, f, p.u_min, p.u_max);
+  info.qp_iterations = res.iterations;
+  if (res.status == linalg::BoxQpStatus::not_convex ||
+      res.status == linalg::BoxQpStatus::bad_input) {
+    safe_output(p.u_min, p.u_max, u);
+    info.status = ControllerStatus::qp_failed;
+    return info;
+  }
+  u = res.x;
+  info.status = res.status == linalg::BoxQpStatus::optimal ? ControllerStatus::ok
+                                                           : ControllerStatus::qp_max_iterations;
+  return info;
+}
+
+StepInfo SmcController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
+  if (last_locked_) qp_.reset();
+  last_locked_ = false;
+  return run<4>(p, c4_, u);
+}
+
+StepInfo SmcController::step(const ControlProblem<3>& p, Vec5& u) noexcept {
+  if (!last_locked_) qp_.reset();
+  last_locked_ = true;
+  return run<3>(p, c3_, u);
+}
+
+}  // namespace difflock::control

@@ -1,0 +1,50 @@
+#pragma once
+// Sliding-mode control as a reaching-law residual QP (thesis (3.68)–(3.79), DESIGN.md §2).
+//
+// Surface s = ω̃ − ω̃_ref (3.68); desired dynamics ṡ = −K sat(s/φ) (3.75) with the
+// boundary layer φ (3.66). With ṡ = B̃ u + G̃ ṽ − ṙ, ṙ = [(1 + κ_ref) a / r, 0, ...] (3.72)–(3.74),
+// the residual (3.76) is e = B̃ u + c, c = G̃ ṽ − ṙ + K sat(s/φ), and the QP is
+//     min ½ eᵀ Q e + ½ ε ‖u‖²   s.t.  u_min ≤ u ≤ u_max   (3.78)/(3.79),
+//     H = B̃ᵀ Q B̃ + ε I,  f = B̃ᵀ Q c.
+// B̃ is n×5 with n < 5, so without ε the minimizer is not unique (engine against brakes);
+// the small effort term (smc.effort_eps, DESIGN.md §2) makes H positive definite and picks
+// the least-effort allocation deterministically. K = diag(map(k1,k2,k3)),
+// Q = diag(map(q1,q2,q3)).
+
+#include <Eigen/Core>
+
+#include "difflock/control/controller.hpp"
+#include "difflock/linalg/box_qp.hpp"
+
+namespace difflock::control {
+
+class SmcController final : public SyncController {
+ public:
+  SmcController(const SmcTuning& tuning, const estimation::TransformedModel& open,
+                const estimation::TransformedModel& locked);
+  ControllerKind kind() const noexcept override { return ControllerKind::smc; }
+  StepInfo step(const ControlProblem<4>& p, Vec5& u) noexcept override;
+  StepInfo step(const ControlProblem<3>& p, Vec5& u) noexcept override;
+  void reset() noexcept override { qp_.reset(); }
+
+  template <int N>
+  struct Config {
+    Eigen::Matrix<double, kInputs, kInputs> H;
+    Eigen::Matrix<double, kInputs, N> M;  // B̃ᵀ Q
+    Eigen::Matrix<double, N, N> G;
+    Eigen::Matrix<double, N, 1> k;
+  };
+  const Config<4>& config_open() const noexcept { return c4_; }
+  const Config<3>& config_locked() const noexcept { return c3_; }
+
+ private:
+  template <int N>
+  StepInfo run(const ControlProblem<N>& p, const Config<N>& c, Vec5& u) noexcept;
+  double inv_phi_;
+  Config<4> c4_;
+  Config<3> c3_;
+  linalg::BoxQpSolver<kInputs> qp_;
+  bool last_locked_ = false;
+};
+
+}  // namespace difflock::control

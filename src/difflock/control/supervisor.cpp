@@ -1,0 +1,153 @@
+#include "difflock/control/supervisor.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace difflock::control {
+
+namespace {
+
+constexpr int kIa = static_cast<int>(Diff::ia);
+constexpr int kIwf = static_cast<int>(Diff::iw_front);
+constexpr int kIwr = static_cast<int>(Diff::iw_rear);
+
+double sign_of(double x) noexcept {
+  return x < 0.0 ? -1.0 : 1.0;
+}
+
+}  // namespace
+
+Supervisor::Supervisor(const SupervisorConfig& config, double wheel_radius_m)
+    : cfg_(config), r_m_(wheel_radius_m) {
+  ControlConfig c;
+  c.supervisor = config;
+  validate(c);
+  if (!(std::isfinite(wheel_radius_m) && wheel_radius_m > 0.0)) {
+    throw std::invalid_argument("supervisor: wheel radius must be finite and > 0");
+  }
+}
+
+void Supervisor::reset() noexcept {
+  phase_ = Phase::inactive;
+  reason_ = AbortReason::none;
+  t_start_s_ = 0.0;
+  have_last_driver_ = false;
+  driver_hold_Nm_ = 0.0;
+  sign_ = {1.0, 1.0, 1.0};
+}
+
+bool Supervisor::in_window(double diff) const noexcept {
+  const double a = std::abs(diff);
+  return a > cfg_.omega_lb_radps && a < cfg_.omega_ub_radps;
+}
+
+void Supervisor::latch_signs(const Eigen::Vector4d& est) noexcept {
+  sign_[kIa] = sign_of(est(1));
+  sign_[kIwf] = sign_of(est(2));
+  sign_[kIwr] = sign_of(est(3));
+  if (cfg_.policy == RefSidePolicy::yaw_cancel) {
+    if (std::abs(est(2)) >= std::abs(est(3))) {
+      sign_[kIwr] = -sign_[kIwf];
+    } else {
+      sign_[kIwf] = -sign_[kIwr];
+    }
+  }
+}
+
+void Supervisor::abort(AbortReason reason, const SupervisorInput& in,
+                       SupervisorOutput& out) noexcept {
+  if (phase_ != Phase::aborted) {
+    phase_ = Phase::aborted;
+    reason_ = reason;
+  }
+  fill_outputs(in, out);
+}
+
+void Supervisor::fill_outputs(const SupervisorInput& in, SupervisorOutput& out) const noexcept {
+  out.phase = phase_;
+  out.abort_reason = reason_;
+  out.controlling = phase_ == Phase::sync_ia || phase_ == Phase::sync_iw;
+  out.t_active_s = out.controlling ? in.t_s - t_start_s_ : 0.0;
+  out.driver_hold_Nm = driver_hold_Nm_;
+
+  const double gain = (1.0 + cfg_.kappa_ref) / r_m_;
+  out.ref.setZero();
+  out.ref_avg_rate = 0.0;
+  for (int d = 0; d < kDifferentials; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    out.lock_request[i] = in.lock_engaged[i];  // never unlock an engaged differential
+  }
+  if (!out.controlling) return;
+
+  out.ref(0) = gain * in.est_speed_mps;
+  out.ref_avg_rate = gain * in.est_accel_mps2;
+  for (int d = 0; d < kDifferentials; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    out.ref(d + 1) = in.lock_engaged[i] ? 0.0 : sign_[i] * cfg_.omega_ref_radps;
+  }
+  if (phase_ == Phase::sync_ia) {
+    out.lock_request[kIa] = in.lock_engaged[kIa] || in_window(in.est_omega(1));
+  } else {
+    out.ref(1) = 0.0;  // IA locked: no ia state
+    for (int d : {kIwf, kIwr}) {
+      const auto i = static_cast<std::size_t>(d);
+      out.lock_request[i] = in.lock_engaged[i] || in_window(in.est_omega(d + 1));
+    }
+  }
+}
+
+void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept {
+  // Faults are checked every tick, whatever the phase (the ECU cannot supervise without
+  // plausible wheel speeds); once latched, the abort stays.
+  if (phase_ != Phase::aborted && phase_ != Phase::done) {
+    bool wheel_ok = true;
+    for (double w : in.wheel_speed_radps) {
+      wheel_ok = wheel_ok && std::isfinite(w) && std::abs(w) <= cfg_.max_wheel_speed_radps;
+    }
+    const bool speed_ok =
+        std::isfinite(in.speed_mps) && std::abs(in.speed_mps) <= cfg_.max_speed_mps;
+    if (!wheel_ok) {
+      phase_ = Phase::aborted;
+      reason_ = AbortReason::wheel_speed_fault;
+    } else if (!speed_ok) {
+      phase_ = Phase::aborted;
+      reason_ = AbortReason::speed_fault;
+    }
+  }
+
+  const auto& w = in.wheel_speed_radps;
+  const std::array<double, kDifferentials> diff{0.5 * (w[0] + w[1] - w[2] - w[3]), w[0] - w[1],
+                                                w[2] - w[3]};
+  if (phase_ == Phase::inactive) {
+    bool spin = false;
+    bool all_locked = true;
+    for (int d = 0; d < kDifferentials; ++d) {
+      const auto i = static_cast<std::size_t>(d);
+      all_locked = all_locked && in.lock_engaged[i];
+      spin = spin || (!in.lock_engaged[i] && std::abs(diff[i]) > cfg_.omega_controller_radps);
+    }
+    if (spin && !all_locked) {
+      t_start_s_ = in.t_s;
+      driver_hold_Nm_ = have_last_driver_ ? last_driver_request_Nm_ : in.driver_engine_request_Nm;
+      latch_signs(in.est_omega);
+      phase_ = in.lock_engaged[kIa] ? Phase::sync_iw : Phase::sync_ia;
+    }
+  }
+  if (phase_ == Phase::sync_ia && in.lock_engaged[kIa]) phase_ = Phase::sync_iw;
+  if (phase_ == Phase::sync_iw && in.lock_engaged[kIa] && in.lock_engaged[kIwf] &&
+      in.lock_engaged[kIwr]) {
+    phase_ = Phase::done;
+  }
+  if ((phase_ == Phase::sync_ia || phase_ == Phase::sync_iw) &&
+      in.t_s - t_start_s_ > cfg_.timeout_s) {
+    phase_ = Phase::aborted;
+    reason_ = AbortReason::timeout;
+  }
+  if (std::isfinite(in.driver_engine_request_Nm)) {
+    last_driver_request_Nm_ = in.driver_engine_request_Nm;
+    have_last_driver_ = true;
+  }
+  fill_outputs(in, out);
+}
+
+}  // namespace difflock::control

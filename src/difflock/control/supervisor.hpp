@@ -1,0 +1,88 @@
+#pragma once
+// Lock supervisor (thesis §3.1.1, §3.1.4; DESIGN.md §4): activation, lock sequence, lock
+// requests, references and abort. Run time: step() is noexcept and allocation-free.
+//
+// Differences (open layout): ia = (ω1 + ω2 − ω3 − ω4)/2, iw_front = ω1 − ω2,
+// iw_rear = ω3 − ω4 (rad/s).
+//  - inactive: activates when any measured difference of an unlocked differential exceeds
+//    omega_controller in magnitude. Goes to sync_ia, or straight to sync_iw when the IA is
+//    already locked. The driver's request of the tick before activation is latched for the
+//    driver-hold engine mode.
+//  - sync_ia: IA lock requested while |estimated ia difference| is inside the window
+//    (ω_lb, ω_ub); when the IA switch reports engaged -> sync_iw.
+//  - sync_iw: each not yet engaged IW lock requested while its difference is inside the
+//    window; both engaged -> done. An IW that engages first gets reference 0 (its model
+//    state is then held at 0 by the lock).
+//  - done / aborted: latched until reset(); brakes released, engine back to the driver.
+//    Lock requests of differentials that are engaged stay set (never unlock under load);
+//    pending ones are withdrawn.
+// Abort reasons: timeout (t − t_start > timeout_s while synchronizing), wheel_speed_fault /
+// speed_fault (non-finite or |value| above the plausibility bound; checked every tick, also
+// while inactive), controller_fault (reported by the caller through abort()).
+//
+// References (3.1)/(3.71): ω_avg_ref = (1 + κ_ref) v̂ / r with rate (1 + κ_ref) a / r (3.72);
+// each difference reference is ±omega_ref on the side chosen by the policy at activation:
+// keep_sign (the sign of the estimated difference then; + for an exact zero) or yaw_cancel
+// (IA keeps its sign; the larger IW difference keeps its sign, the other IW takes the
+// opposite one, so the two axles' yaw moments oppose).
+
+#include <Eigen/Core>
+#include <array>
+
+#include "difflock/control/ecu_io.hpp"
+#include "difflock/control/tuning.hpp"
+
+namespace difflock::control {
+
+struct SupervisorInput {
+  double t_s = 0.0;
+  std::array<double, kDrivenWheels> wheel_speed_radps{};
+  double speed_mps = 0.0;
+  std::array<bool, kDifferentials> lock_engaged{};
+  double driver_engine_request_Nm = 0.0;
+  Eigen::Vector4d est_omega = Eigen::Vector4d::Zero();  ///< [avg, ia, iwf, iwr]
+  double est_speed_mps = 0.0;
+  double est_accel_mps2 = 0.0;
+};
+
+struct SupervisorOutput {
+  Phase phase = Phase::inactive;
+  AbortReason abort_reason = AbortReason::none;
+  bool controlling = false;  ///< sync_ia or sync_iw: the controller commands this tick
+  std::array<bool, kDifferentials> lock_request{};
+  Eigen::Vector4d ref = Eigen::Vector4d::Zero();  ///< [avg, ia, iwf, iwr]
+  double ref_avg_rate = 0.0;
+  double t_active_s = 0.0;
+  double driver_hold_Nm = 0.0;  ///< driver's request latched just before activation
+};
+
+class Supervisor {
+ public:
+  /// Throws InputError for an inconsistent config, std::invalid_argument for r <= 0.
+  Supervisor(const SupervisorConfig& config, double wheel_radius_m);
+
+  void step(const SupervisorInput& in, SupervisorOutput& out) noexcept;
+  /// Latches Phase::aborted with `reason` (e.g. a controller fault found after step()).
+  void abort(AbortReason reason, const SupervisorInput& in, SupervisorOutput& out) noexcept;
+  void reset() noexcept;
+
+  Phase phase() const noexcept { return phase_; }
+  const SupervisorConfig& config() const noexcept { return cfg_; }
+
+ private:
+  void latch_signs(const Eigen::Vector4d& est) noexcept;
+  void fill_outputs(const SupervisorInput& in, SupervisorOutput& out) const noexcept;
+  bool in_window(double diff) const noexcept;
+
+  SupervisorConfig cfg_;
+  double r_m_;
+  Phase phase_ = Phase::inactive;
+  AbortReason reason_ = AbortReason::none;
+  double t_start_s_ = 0.0;
+  double last_driver_request_Nm_ = 0.0;
+  double driver_hold_Nm_ = 0.0;
+  bool have_last_driver_ = false;
+  std::array<double, kDifferentials> sign_{1.0, 1.0, 1.0};
+};
+
+}  // namespace difflock::control

@@ -1,0 +1,227 @@
+#include "difflock/control/tuning.hpp"
+
+#include <limits>
+#include <vector>
+
+namespace difflock::control {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+template <std::size_t N>
+std::array<double, N> read_array(const ConfigTable& t, const char* key,
+                                 const std::array<double, N>& fallback, NumberRule rule) {
+  const std::vector<double> v =
+      t.numbers(key, std::vector<double>(fallback.begin(), fallback.end()), N, rule);
+  std::array<double, N> out{};
+  for (std::size_t i = 0; i < N; ++i)
+    out[i] = v[i];
+  return out;
+}
+
+template <std::size_t N>
+toml::array to_toml_array(const std::array<double, N>& a) {
+  toml::array out;
+  for (double x : a)
+    out.push_back(x);
+  return out;
+}
+
+}  // namespace
+
+std::string_view to_string(ControllerKind k) noexcept {
+  switch (k) {
+    case ControllerKind::none:
+      return "none";
+    case ControllerKind::lqr:
+      return "lqr";
+    case ControllerKind::mpc:
+      return "mpc";
+    case ControllerKind::smc:
+      return "smc";
+  }
+  return "none";
+}
+
+std::string_view to_string(EngineMode m) noexcept {
+  switch (m) {
+    case EngineMode::zero:
+      return "zero";
+    case EngineMode::driver_hold:
+      return "driver_hold";
+    case EngineMode::free:
+      return "free";
+    case EngineMode::limit_only:
+      return "limit_only";
+  }
+  return "free";
+}
+
+std::string_view to_string(RefSidePolicy p) noexcept {
+  return p == RefSidePolicy::keep_sign ? "keep_sign" : "yaw_cancel";
+}
+
+ControllerKind parse_controller_kind(std::string_view name, const InputLocation& where) {
+  const std::vector<std::string> names{"none", "lqr", "mpc", "smc"};
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (name == names[i]) return static_cast<ControllerKind>(i);
+  }
+  const std::string hint = closest_match(name, names);
+  throw InputError(where, "expected one of none|lqr|mpc|smc, got '" + std::string(name) + "'" +
+                              (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
+}
+
+SupervisorConfig read_supervisor(const ConfigTable& t) {
+  SupervisorConfig c;
+  const NumberRule pos = NumberRule::positive();
+  c.omega_controller_radps = t.number("omega_controller_radps", c.omega_controller_radps, pos);
+  c.omega_lb_radps = t.number("omega_lb_radps", c.omega_lb_radps, NumberRule::non_negative());
+  c.omega_ub_radps = t.number("omega_ub_radps", c.omega_ub_radps, pos);
+  if (!(c.omega_ub_radps > c.omega_lb_radps)) {
+    t.fail("omega_ub_radps", "must be greater than omega_lb_radps");
+  }
+  const double mid = 0.5 * (c.omega_lb_radps + c.omega_ub_radps);
+  c.omega_ref_radps =
+      t.number("omega_ref_radps", mid, {c.omega_lb_radps, c.omega_ub_radps, true, true});
+  if (!(c.omega_controller_radps > c.omega_ub_radps)) {
+    t.fail("omega_controller_radps", "must be greater than omega_ub_radps");
+  }
+  c.kappa_ref = t.number("kappa_ref", c.kappa_ref, {0.0, 1.0, false, true});
+  c.timeout_s = t.number("timeout_s", c.timeout_s, pos);
+  const std::string policy =
+      t.string("reference_policy", std::string(to_string(c.policy)), {"keep_sign", "yaw_cancel"});
+  c.policy = policy == "keep_sign" ? RefSidePolicy::keep_sign : RefSidePolicy::yaw_cancel;
+  c.max_wheel_speed_radps = t.number("max_wheel_speed_radps", c.max_wheel_speed_radps, pos);
+  c.max_speed_mps = t.number("max_speed_mps", c.max_speed_mps, pos);
+  t.finish();
+  return c;
+}
+
+LqrTuning read_lqr(const ConfigTable& t) {
+  LqrTuning c;
+  const char* keys[6] = {"q1", "q2", "q3", "q4", "q5", "q6"};
+  for (std::size_t i = 0; i < 6; ++i) {
+    // All > 0: every state and integral must be seen by the cost (detectability).
+    c.q[i] = t.number(keys[i], c.q[i], NumberRule::positive());
+  }
+  c.r = read_array(t, "r", c.r, NumberRule::positive());
+  c.integral_limit_rads =
+      t.number("integral_limit_rads", c.integral_limit_rads, NumberRule::positive());
+  t.finish();
+  return c;
+}
+
+MpcTuning read_mpc(const ConfigTable& t) {
+  MpcTuning c;
+  const char* keys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    c.q[i] = t.number(keys[i], c.q[i], NumberRule::non_negative());
+  c.r = read_array(t, "r", c.r, NumberRule::positive());
+  t.finish();
+  return c;
+}
+
+SmcTuning read_smc(const ConfigTable& t) {
+  SmcTuning c;
+  const char* kkeys[3] = {"k1", "k2", "k3"};
+  const char* qkeys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    c.k[i] = t.number(kkeys[i], c.k[i], NumberRule::non_negative());
+  for (std::size_t i = 0; i < 3; ++i)
+    c.q[i] = t.number(qkeys[i], c.q[i], NumberRule::non_negative());
+  c.phi_radps = t.number("phi_radps", c.phi_radps, NumberRule::positive());
+  c.effort_eps = t.number("effort_eps", c.effort_eps, {0.0, kInf, true});
+  t.finish();
+  return c;
+}
+
+EngineConfig read_engine(const ConfigTable& t) {
+  EngineConfig c;
+  const std::string m = t.string("mode", std::string(to_string(c.mode)),
+                                 {"zero", "driver_hold", "free", "limit_only"});
+  if (m == "zero") c.mode = EngineMode::zero;
+  if (m == "driver_hold") c.mode = EngineMode::driver_hold;
+  if (m == "free") c.mode = EngineMode::free;
+  if (m == "limit_only") c.mode = EngineMode::limit_only;
+  t.finish();
+  return c;
+}
+
+ControlConfig from_config(const ConfigTable& root, ControllerKind controller) {
+  ControlConfig c;
+  c.controller = controller;
+  c.supervisor = read_supervisor(root.table("supervisor"));
+  c.lqr = read_lqr(root.table("lqr"));
+  c.mpc = read_mpc(root.table("mpc"));
+  c.smc = read_smc(root.table("smc"));
+  c.engine = read_engine(root.table("engine"));
+  return c;
+}
+
+void write_supervisor(const SupervisorConfig& c, toml::table& t) {
+  t.insert_or_assign("omega_controller_radps", c.omega_controller_radps);
+  t.insert_or_assign("omega_lb_radps", c.omega_lb_radps);
+  t.insert_or_assign("omega_ub_radps", c.omega_ub_radps);
+  t.insert_or_assign("omega_ref_radps", c.omega_ref_radps);
+  t.insert_or_assign("kappa_ref", c.kappa_ref);
+  t.insert_or_assign("timeout_s", c.timeout_s);
+  t.insert_or_assign("reference_policy", std::string(to_string(c.policy)));
+  t.insert_or_assign("max_wheel_speed_radps", c.max_wheel_speed_radps);
+  t.insert_or_assign("max_speed_mps", c.max_speed_mps);
+}
+
+void write_lqr(const LqrTuning& c, toml::table& t) {
+  const char* keys[6] = {"q1", "q2", "q3", "q4", "q5", "q6"};
+  for (std::size_t i = 0; i < 6; ++i)
+    t.insert_or_assign(keys[i], c.q[i]);
+  t.insert_or_assign("r", to_toml_array(c.r));
+  t.insert_or_assign("integral_limit_rads", c.integral_limit_rads);
+}
+
+void write_mpc(const MpcTuning& c, toml::table& t) {
+  const char* keys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    t.insert_or_assign(keys[i], c.q[i]);
+  t.insert_or_assign("r", to_toml_array(c.r));
+}
+
+void write_smc(const SmcTuning& c, toml::table& t) {
+  const char* kkeys[3] = {"k1", "k2", "k3"};
+  const char* qkeys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    t.insert_or_assign(kkeys[i], c.k[i]);
+  for (std::size_t i = 0; i < 3; ++i)
+    t.insert_or_assign(qkeys[i], c.q[i]);
+  t.insert_or_assign("phi_radps", c.phi_radps);
+  t.insert_or_assign("effort_eps", c.effort_eps);
+}
+
+void write_engine(const EngineConfig& c, toml::table& t) {
+  t.insert_or_assign("mode", std::string(to_string(c.mode)));
+}
+
+void to_config(const ControlConfig& c, toml::table& root) {
+  toml::table sup, lqr, mpc, smc, eng;
+  write_supervisor(c.supervisor, sup);
+  write_lqr(c.lqr, lqr);
+  write_mpc(c.mpc, mpc);
+  write_smc(c.smc, smc);
+  write_engine(c.engine, eng);
+  root.insert_or_assign("supervisor", std::move(sup));
+  root.insert_or_assign("lqr", std::move(lqr));
+  root.insert_or_assign("mpc", std::move(mpc));
+  root.insert_or_assign("smc", std::move(smc));
+  root.insert_or_assign("engine", std::move(eng));
+}
+
+void validate(const ControlConfig& c) {
+  // One set of rules: round-trip through the readers, which report the offending key.
+  ConfigDocument doc;
+  doc.file = "<control config>";
+  to_config(c, doc.root);
+  ConfigTable root(doc);
+  (void)from_config(root, c.controller);
+}
+
+}  // namespace difflock::control

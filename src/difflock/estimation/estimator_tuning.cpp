@@ -1,0 +1,47 @@
+// [estimator] table of the tire-force estimator (Table 4.1 defaults).
+#include <vector>
+
+#include "difflock/estimation/tire_force_kf.hpp"
+
+namespace difflock::estimation {
+
+namespace {
+
+std::vector<double> to_vec(const std::array<double, 4>& a) {
+  return {a.begin(), a.end()};
+}
+
+std::array<double, 4> to_arr(const std::vector<double>& v) {
+  return {v[0], v[1], v[2], v[3]};
+}
+
+}  // namespace
+
+EstimatorTuning from_config(const ConfigTable& tbl) {
+  EstimatorTuning t;
+  const NumberRule nonneg = NumberRule::non_negative();
+  const NumberRule pos = NumberRule::positive();
+  t.q_omega = to_arr(tbl.numbers("q_omega", to_vec(t.q_omega), 4, nonneg));
+  t.q_speed = tbl.number("q_speed", t.q_speed, nonneg);
+  t.q_force = to_arr(tbl.numbers("q_force", to_vec(t.q_force), 4, nonneg));
+  t.r_wheel = to_arr(tbl.numbers("r_wheel", to_vec(t.r_wheel), 4, pos));
+  t.r_speed = tbl.number("r_speed", t.r_speed, pos);
+  tbl.finish();
+  return t;
+}
+
+void to_config(const EstimatorTuning& t, toml::table& tbl) {
+  auto arr = [](const std::array<double, 4>& a) {
+    toml::array out;
+    for (double x : a)
+      out.push_back(x);
+    return out;
+  };
+  tbl.insert_or_assign("q_omega", arr(t.q_omega));
+  tbl.insert_or_assign("q_speed", t.q_speed);
+  tbl.insert_or_assign("q_force", arr(t.q_force));
+  tbl.insert_or_assign("r_wheel", arr(t.r_wheel));
+  tbl.insert_or_assign("r_speed", t.r_speed);
+}
+
+}  // namespace difflock::estimation

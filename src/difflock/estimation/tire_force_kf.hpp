@@ -1,0 +1,145 @@
+#pragma once
+// Tire-force estimator (thesis §3.2): a steady-state Kalman filter on the transformed
+// wheel speeds, the vehicle speed and random-walk transformed tire forces, with one model
+// per IA configuration and warm switching between them (§3.2.2.5).
+//
+// States (3.22) open, n = 4:   x = [ω_avg, ω_ia, ω_iwf, ω_iwr, v, F_avg, F_ia, F_iwf, F_iwr]
+//        (3.27) IA locked, n = 3: x = [ω_avg, ω_iwf, ω_iwr, v, F_avg, F_iwf, F_iwr]
+// Model:  d/dt ω̃ = B_t u + G_t F̃,   m dv/dt = 4 F_avg − m g sin α,   d/dt F̃ = 0 (+ noise)
+// Measurements (3.26): y = [ω_1..ω_4, v] = [W ω̃; v].
+// Known inputs: u = [T_e, T_b1..T_b4] (N m, the torques applied over the last period) and
+// the grade α. The grade enters only as the known acceleration g·sin α, so the model stays
+// linear in the states with the exact sine; the small-angle form of (3.24) buys nothing
+// (and is 0.17 % off at 10 % grade). Resistive forces are neglected as in (3.24).
+//
+// Gains: the continuous steady-state gain L = P Cᵀ R⁻¹ from the filter CARE (3.6)
+// (linalg::kalman_gain) with the Table 4.1 noise intensities, one per configuration.
+// Discrete implementation at the ECU period Ts: the continuous observer
+//     d/dt x̂ = (A − L C) x̂ + B u + L y
+// is discretized exactly with u held over the period (ZOH, as the actuators hold it) and y
+// interpolated linearly between the samples y_{k−1} and y_k (first-order hold), both read
+// off linalg::c2d of an augmented system:
+//     x̂_k = Φ x̂_{k−1} + Γ_u [u_{k−1}; g sin α_k] + Γ_0 y_{k−1} + Γ_1 y_k,  Φ = e^{(A − L C) Ts}.
+// Φ's eigenvalues are e^{λ Ts} of the stable continuous observer, so the discrete error
+// dynamics are stable for every Ts (the constructor checks the spectral radius < 1); an
+// Euler/predictor-corrector use of the continuous L would instead go unstable once
+// ‖L C‖·Ts is large, which the 10⁸ force intensities of Table 4.1 make likely. With the
+// model's Ã = 0 and held torques the true wheel speeds are piecewise linear, so the
+// first-order hold is exact: on the model the discrete filter reproduces the continuous
+// Kalman–Bucy filter at the samples (no lag or lead of Ts/2 as a held y would give). The
+// estimate returned at tick k contains y_k and refers to t_k.
+//
+// Switching on the IA lock-engaged switch (§3.2.2.5): open → locked drops ω_ia and F_ia and
+// carries every other state; locked → open appends both at zero. With steady-state gains
+// there is no covariance to carry.
+//
+// Run time: update() is noexcept and allocation-free (fixed-size storage). A non-finite
+// measurement or input skips the update and reports EstimatorStatus::held, so the estimate
+// always stays finite.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "difflock/common/config.hpp"
+#include "difflock/estimation/model.hpp"
+
+namespace difflock::estimation {
+
+/// Noise intensities (Table 4.1): process Q_KF per state, measurement R_KF per sensor.
+/// Units: (rad/s)²/s, (m/s)²/s, N²/s for Q; (rad/s)², (m/s)² for R. The ia entries are
+/// unused when the IA is locked.
+struct EstimatorTuning {
+  std::array<double, 4> q_omega{1.0, 1.0, 1.0, 0.1};  ///< avg, ia, iw_front, iw_rear
+  double q_speed = 0.1;
+  std::array<double, 4> q_force{1e6, 1e8, 1e8, 1e8};  ///< avg, ia, iw_front, iw_rear
+  std::array<double, 4> r_wheel{0.1, 0.1, 0.1, 0.1};  ///< wheels 1..4
+  double r_speed = 1e-3;
+};
+
+/// Reads the [estimator] table (keys q_omega[4], q_speed, q_force[4], r_wheel[4], r_speed;
+/// Q entries ≥ 0, R entries > 0). Calls finish(). Throws InputError with file/line/key.
+EstimatorTuning from_config(const ConfigTable& estimator_table);
+/// Writes every key of the [estimator] table.
+void to_config(const EstimatorTuning& tuning, toml::table& estimator_table);
+
+enum class EstimatorStatus : std::uint8_t {
+  ok,           ///< updated with the new measurement
+  initialized,  ///< first sample: states set from the measurement, forces at equilibrium
+  switched,     ///< the IA configuration changed this tick (warm switch), then updated
+  held,         ///< non-finite measurement or input: estimate held, not updated
+};
+
+/// The estimate in the open 4-state layout (the ia entries are 0 while the IA is locked).
+struct TireForceEstimate {
+  Eigen::Vector4d omega = Eigen::Vector4d::Zero();  ///< ω̃ [avg, ia, iw_front, iw_rear], rad/s
+  Eigen::Vector4d force = Eigen::Vector4d::Zero();  ///< F̃ [avg, ia, iw_front, iw_rear], N
+  double speed_mps = 0.0;                           ///< v
+  double accel_mps2 = 0.0;  ///< model acceleration 4 F_avg / m − g sin α (for (3.72))
+  bool ia_locked = false;
+};
+
+/// Discrete observer of one configuration with NS = 2n + 1 states.
+template <int NS>
+struct DiscreteObserver {
+  static constexpr int kKnown = kInputs + 1;  // torques + g·sin α
+  static constexpr int kMeas = kWheels + 1;   // wheel speeds + v
+  Eigen::Matrix<double, NS, NS> Phi;
+  Eigen::Matrix<double, NS, kKnown> Gamma_u;
+  Eigen::Matrix<double, NS, kMeas> Gamma_y0;  ///< on y_{k−1}
+  Eigen::Matrix<double, NS, kMeas> Gamma_y1;  ///< on y_k
+};
+
+/// Design-time data of one configuration, kept for tests and analysis.
+struct EstimatorDesign {
+  Eigen::MatrixXd A, B, C, Qn, Rn;              ///< continuous model (B: [u, g sin α])
+  Eigen::MatrixXd L;                            ///< continuous steady-state gain
+  Eigen::MatrixXd Phi;                          ///< observer transition
+  Eigen::MatrixXd Gamma_u, Gamma_y0, Gamma_y1;  ///< see the header comment
+  double spectral_radius = 0.0;                 ///< of Phi
+};
+
+class TireForceEstimator {
+ public:
+  static constexpr int kOpenNs = 2 * kOpenStates + 1;      // 9
+  static constexpr int kLockedNs = 2 * kLockedStates + 1;  // 7
+
+  /// Builds both configurations. Throws std::invalid_argument / std::runtime_error on bad
+  /// models, parameters or tuning, an unsolvable filter CARE, or an unstable observer.
+  TireForceEstimator(const TransformedModel& open, const TransformedModel& locked,
+                     const VehicleParams& params, const EstimatorTuning& tuning, double Ts_s);
+
+  /// One tick: y = [ω_1..ω_4, v] (rad/s, m/s) measured at t_k, u = torques applied over
+  /// (t_{k−1}, t_k] (N m), grade α (rad), the IA lock-engaged switch.
+  EstimatorStatus update(const Eigen::Matrix<double, kWheels + 1, 1>& y,
+                         const Eigen::Matrix<double, kInputs, 1>& u_applied, double grade_rad,
+                         bool ia_locked) noexcept;
+  /// Forgets the state; the next update() initializes from its measurement.
+  void reset() noexcept { initialized_ = false; }
+
+  const TireForceEstimate& estimate() const noexcept { return est_; }
+  bool initialized() const noexcept { return initialized_; }
+  const EstimatorDesign& design(bool ia_locked) const noexcept {
+    return ia_locked ? design_locked_ : design_open_;
+  }
+
+ private:
+  void initialize(const Eigen::Matrix<double, kWheels + 1, 1>& y, double grade_accel,
+                  bool ia_locked) noexcept;
+  void publish(double grade_accel) noexcept;
+
+  double mass_kg_;
+  double gravity_;
+  Eigen::Matrix4d T_;  // full open transform (wheel → transformed)
+  DiscreteObserver<kOpenNs> open_;
+  DiscreteObserver<kLockedNs> locked_;
+  Eigen::Matrix<double, kOpenNs, 1> x_open_ = Eigen::Matrix<double, kOpenNs, 1>::Zero();
+  Eigen::Matrix<double, kLockedNs, 1> x_locked_ = Eigen::Matrix<double, kLockedNs, 1>::Zero();
+  Eigen::Matrix<double, kWheels + 1, 1> y_prev_ = Eigen::Matrix<double, kWheels + 1, 1>::Zero();
+  bool ia_locked_ = false;
+  bool initialized_ = false;
+  TireForceEstimate est_;
+  EstimatorDesign design_open_, design_locked_;
+};
+
+}  // namespace difflock::estimation
