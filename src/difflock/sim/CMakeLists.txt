@@ -13,7 +13,18 @@ foreach(f ${_scenario_files})
 endforeach()
 configure_file(builtin_scenarios.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp @ONLY)
 
-difflock_add_module(NAME sim
-  SOURCES sim_config.cpp metrics.cpp trace.cpp runner.cpp scenario.cpp truck_world.cpp
-          simulation.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp
-  DEPS difflock::common difflock::plant nlohmann_json::nlohmann_json)
+# The controller core is wired in when its ECU is built (control/ needs linalg/).
+set(_sim_sources sim_config.cpp metrics.cpp trace.cpp runner.cpp scenario.cpp truck_world.cpp
+                 simulation.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp)
+set(_sim_deps difflock::common difflock::plant nlohmann_json::nlohmann_json)
+set(_sim_with_control OFF)
+if(TARGET difflock_control AND EXISTS ${PROJECT_SOURCE_DIR}/src/difflock/control/ecu.hpp
+   AND EXISTS ${PROJECT_SOURCE_DIR}/src/difflock/linalg/care.hpp)
+  set(_sim_with_control ON)
+  list(APPEND _sim_sources core_ecu.cpp)
+  list(APPEND _sim_deps difflock::control difflock::estimation)
+endif()
+difflock_add_module(NAME sim SOURCES ${_sim_sources} DEPS ${_sim_deps})
+if(_sim_with_control)
+  target_compile_definitions(difflock_sim PUBLIC DIFFLOCK_SIM_WITH_CONTROL=1)
+endif()

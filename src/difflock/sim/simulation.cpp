@@ -10,6 +10,12 @@
 #include "difflock/plant/truck_params.hpp"
 #include "difflock/sim/truck_world.hpp"
 
+#if defined(DIFFLOCK_SIM_WITH_CONTROL)
+#include "difflock/control/tuning.hpp"
+#include "difflock/estimation/tire_force_kf.hpp"
+#include "difflock/sim/core_ecu.hpp"
+#endif
+
 namespace difflock::sim {
 namespace {
 
@@ -20,15 +26,60 @@ class NoControllerFactory final : public ControllerFactory {
   }
 };
 
+#if defined(DIFFLOCK_SIM_WITH_CONTROL)
+/// The controller core designed for the simulated truck in its engaged gear. The ECU knows
+/// its dog clutches: unless [supervisor] sets its own window, it uses [clutch]'s.
 std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& root,
                                                             const ConfigTable& sim_table,
-                                                            const std::string& name) {
-  (void)root;
-  if (name == "none") return std::make_shared<NoControllerFactory>();
-  sim_table.fail("controller", "controller '" + name +
+                                                            const SimConfig& sim,
+                                                            const TruckWorldSetup& world,
+                                                            int gear) {
+  const control::ControllerKind kind =
+      control::parse_controller_kind(sim.controller, sim_table.where("controller"));
+  control::EcuDesign design;
+  design.config = control::from_config(root, kind);
+  design.estimator = estimation::from_config(root.table("estimator"));
+  if (sim.controller == "none") return std::make_shared<NoControllerFactory>();
+  const ConfigTable sup = root.table("supervisor");
+  if (!sup.has("omega_lb_radps")) {
+    design.config.supervisor.omega_lb_radps = world.plant.clutch.omega_lb_radps;
+  }
+  if (!sup.has("omega_ub_radps")) {
+    design.config.supervisor.omega_ub_radps = world.plant.clutch.omega_ub_radps;
+  }
+  const plant::TruckParams& t = world.truck;
+  const double i_g = t.gear_ratio(gear);
+  design.vehicle.mass_kg = t.mass_kg;
+  design.vehicle.wheel_radius_m = t.wheel_radius_m;
+  design.vehicle.J_e_kgm2 = t.engine_inertia_kgm2 * i_g * i_g;
+  design.vehicle.J_w_kgm2 = t.wheel_inertia_kgm2;
+  design.vehicle.N_ia = t.ia_ratio;
+  design.vehicle.N_iw = t.iw_ratio;
+  design.vehicle.gravity_mps2 = t.gravity_mps2;
+  design.vehicle.brake_capacity_Nm = t.brake_capacity_Nm;
+  design.Ts_s = sim.ecu_period_s;
+  auto f = std::make_shared<CoreEcuFactory>(std::move(design));
+  try {
+    (void)f->create();  // design errors (Riccati, tunings) surface here, before any run
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    sim_table.fail("controller",
+                   "cannot design the '" + sim.controller + "' controller: " + e.what());
+  }
+  return f;
+}
+#else
+std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable&,
+                                                            const ConfigTable& sim_table,
+                                                            const SimConfig& sim,
+                                                            const TruckWorldSetup&, int) {
+  if (sim.controller == "none") return std::make_shared<NoControllerFactory>();
+  sim_table.fail("controller", "controller '" + sim.controller +
                                    "' is not available in this build yet (the controller core "
                                    "is not wired into the simulator); use 'none'");
 }
+#endif
 
 /// Errors raised after the tables were read (building the road, the plant) know their key
 /// but not where it was written: find it in the document. Errors without a key come from
@@ -79,7 +130,12 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   setup.plant.clutch = plant::clutch_from_config(clutch_table);
   setup.sensors = plant::sensors_from_config(root.table("sensors"));
   setup.driver = plant::driver_from_config(root.table("driver"));
-  prep.controller = controller_factory(root, sim_table, prep.sim.controller);
+  if (prep.scenario.gear > setup.truck.gear_count()) {
+    root.table("scenario")
+        .fail("gear", "expected a gear in [1, " + std::to_string(setup.truck.gear_count()) +
+                          "] of truck.gear_ratios, got " + std::to_string(prep.scenario.gear));
+  }
+  prep.controller = controller_factory(root, sim_table, prep.sim, setup, prep.scenario.gear);
   root.finish();
 
   // A relative map file is relative to the file that named it; the resolved config must
@@ -94,11 +150,6 @@ PreparedScenario prepare(const ConfigDocument& doc) {
     setup.road = std::make_shared<const plant::Road>(road, base_dir);
   } catch (const InputError& e) {
     relocate(e, root, "name");
-  }
-  if (prep.scenario.gear > setup.truck.gear_count()) {
-    root.table("scenario")
-        .fail("gear", "expected a gear in [1, " + std::to_string(setup.truck.gear_count()) +
-                          "] of truck.gear_ratios, got " + std::to_string(prep.scenario.gear));
   }
   setup.plant.layout = prep.scenario.layout;
   setup.plant.gear = prep.scenario.gear;
