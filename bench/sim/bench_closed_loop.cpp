@@ -83,3 +83,27 @@ void prepare_only(benchmark::State& state, const char* scenario) {
 
 BENCHMARK_CAPTURE(prepare_only, split_mu, "split-mu")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(prepare_only, gravel, "gravel")->Unit(benchmark::kMicrosecond);
+
+#if defined(DIFFLOCK_SIM_WITH_CONTROL)
+// With the controller core (the DESIGN.md section 8 budget: >= 5 000x). Each run is one
+// synchronization attempt until all locked + 2 s.
+namespace {
+void controlled(benchmark::State& state, const char* scenario, const char* controller) {
+  difflock::ConfigDocument doc = sim::load_scenario(scenario);
+  sim::apply_overrides(doc, {std::string("sim.controller=") + controller});
+  const sim::PreparedScenario prep = sim::prepare(doc);
+  auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
+  auto ecu = prep.controller->create();
+  double simulated_s = 0.0;
+  for (auto _ : state) {
+    const sim::RunResult r = sim::run_closed_loop(prep.sim, *world, *ecu, {.record_trace = false});
+    simulated_s += r.metrics.t_final_s;
+  }
+  state.counters["RTF"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
+}
+}  // namespace
+BENCHMARK_CAPTURE(controlled, split_mu_smc, "split-mu", "smc")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(controlled, gravel_smc, "gravel", "smc")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(controlled, split_mu_lqr, "split-mu", "lqr")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(controlled, gravel_mpc, "gravel", "mpc")->Unit(benchmark::kMillisecond);
+#endif
