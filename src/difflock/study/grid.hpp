@@ -82,7 +82,8 @@ Grid builtin_grid(std::string_view name);
 Grid resolve_grid(const std::string& grid_arg, const std::string& controller);
 
 /// All tunings in product order (first axis slowest); each lists the fixed overrides
-/// first, then one override per axis. Values are printed with %.17g so they round-trip.
+/// first (sorted by key), then one override per axis in axis order. Values are printed
+/// with format_double so they round-trip.
 std::vector<Overrides> expand_grid(const Grid& grid);
 
 /// Prints a double so that parsing it back gives the same bits (%.17g, shortened when a
