@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "difflock/common/config.hpp"
 #include "difflock/common/error.hpp"
 #include "difflock/study/builtin_grids.hpp"
 
@@ -41,38 +42,13 @@ bool is_valid_key(std::string_view key) {
   return true;
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j)
-    row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0U : 1U)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
-std::string unknown_key_message(std::string_view key,
-                                std::initializer_list<std::string_view> known) {
+std::string unknown_key_message(std::string_view key, const std::vector<std::string>& known) {
   std::string msg = "unknown key";
-  std::string_view best;
-  std::size_t best_d = std::numeric_limits<std::size_t>::max();
-  for (auto k : known) {
-    const std::size_t d = edit_distance(key, k);
-    if (d < best_d) {
-      best_d = d;
-      best = k;
-    }
-  }
-  if (best_d <= 2) msg += " (did you mean '" + std::string(best) + "'?)";
+  const std::string best = closest_match(key, known);
+  if (!best.empty()) msg += " (did you mean '" + best + "'?)";
   msg += "; allowed:";
-  for (auto k : known)
-    msg += " " + std::string(k);
+  for (const auto& k : known)
+    msg += " " + k;
   return msg;
 }
 
@@ -198,13 +174,8 @@ std::vector<double> spaced_values(double min, double max, std::size_t n, Spacing
 }
 
 Grid parse_grid(std::string_view toml_text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(InputLocation{source, static_cast<int>(e.source().begin.line), ""},
-                     std::string(e.description()));
-  }
+  const ConfigDocument doc = parse_config_string(toml_text, source);
+  const toml::table& root = doc.root;
   Grid grid;
   grid.source = source;
   for (const auto& [k, node] : root) {
