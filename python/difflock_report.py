@@ -1,0 +1,1033 @@
+#!/usr/bin/python3
+"""difflock study report: PNG figures and a self-contained report.html.
+
+Usage:  /usr/bin/python3 difflock_report.py STUDY_DIR      (what `difflock report DIR` runs)
+
+Reads the study directory written by `difflock study` and writes STUDY_DIR/figures/*.png
+and STUDY_DIR/report.html (figures embedded as data: URIs, so the one file can be mailed
+or archived). Every figure or finding whose data is absent is listed as missing in the
+report; nothing here crashes on a partial study. Importable: the functions below take
+plain paths and return plain values, so tests can call them one by one.
+
+Study directory layout (written by `difflock study`; every part is optional here):
+
+  study.json                              manifest: version, jobs, run counts, wall time of
+                                          the simulation part, runs per second, the keys
+                                          used for the brake-actuator map ("brake_actuator":
+                                          {"lag_key": ..., "dead_time_key": ...})
+  sweeps/<road>/<controller>/runs.csv     3 controllers x 125 tunings per road (Figs 5.5, 5.6)
+  sweeps/<road>/<controller>/pareto.csv   the fronts of those runs (DESIGN.md section 6)
+  engine_modes/<road>/<mode>/runs.csv     SMC, modes zero | driver_hold | free | limit_only (Fig 5.7)
+  representative/<road>/<controller>/     trace.csv, metrics.json, config.toml of the
+                                          representative tuning (Figs 4.1, 5.2-5.4)
+  estimator/trace.csv, metrics.json       the run used for the estimator evaluation (Fig 5.1)
+  coupling.json                           `difflock analyze coupling --format json` (Fig 2.10)
+  brake_actuator/<road>/runs.csv          SMC, brake lag x dead time (sensitivity map)
+
+Roads are "split_mu" and "gravel"; controllers "lqr", "mpc", "smc". runs.csv has one row
+per run: run, label, scenario, controller, the tuning overrides (e.g. smc.k1), then the
+metrics.json fields (synchronized, failure, t_sync_s, v_loss_mps, ...).
+
+The findings table compares the thesis's claims with this study's numbers. Each verdict is
+computed from the data with the rule printed beside it; nothing is tuned to agree.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import json
+import math
+import os
+import statistics
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROADS = ("split_mu", "gravel")
+ROAD_TITLES = {"split_mu": "split-friction uphill", "gravel": "gravel uphill"}
+CONTROLLERS = ("lqr", "mpc", "smc")
+CONTROLLER_TITLES = {"lqr": "LQR", "mpc": "MPC", "smc": "SMC"}
+COLORS = {"lqr": "tab:blue", "mpc": "tab:orange", "smc": "tab:green",
+          "zero": "tab:red", "driver_hold": "tab:purple", "free": "tab:green",
+          "limit_only": "tab:brown"}
+ENGINE_MODES = ("zero", "driver_hold", "free", "limit_only")
+MODE_TITLES = {"zero": "zero", "driver_hold": "driver hold", "free": "free (SMC)",
+               "limit_only": "limit only"}
+METRIC_LABELS = {
+    "t_sync_s": "synchronization time $t^\\Delta$ [s]",
+    "v_loss_mps": "velocity loss $v^\\Delta$ [m/s]",
+    "jerk_rms_mps3": "RMS jerk $j^{RMS}$ [m/s$^3$]",
+    "brake_impulse_Nms": "brake impulse $u_b^{tot}$ [N m s]",
+    "engine_impulse_Nms": "engine impulse $u_e^{tot}$ [N m s]",
+    "peak_brake_torque_Nm": "peak brake torque [N m]",
+}
+# Engagement window defaults of DESIGN.md section 3.6, used only when a run's config.toml
+# does not state the window.
+DEFAULT_WINDOW = (0.2, 1.5)
+DEFAULT_RADIUS_M = 0.5
+
+
+class MissingData(Exception):
+    """A figure or finding cannot be made because part of the study is absent."""
+
+
+# ----------------------------------------------------------------------------- loading
+
+def parse_cell(text: str):
+    if text == "":
+        return None
+    if text == "true":
+        return True
+    if text == "false":
+        return False
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def load_runs(path: Path) -> list[dict]:
+    """Rows of a runs.csv as dicts with floats, bools and None for empty cells."""
+    path = Path(path)
+    if not path.is_file():
+        raise MissingData(f"{path} not found")
+    with path.open(newline="") as f:
+        return [{k: parse_cell(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def load_trace(path: Path) -> dict[str, list[float]]:
+    """Columns of a trace.csv as lists of floats (non-numeric cells become NaN)."""
+    path = Path(path)
+    if not path.is_file():
+        raise MissingData(f"{path} not found")
+    with path.open(newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if not header:
+            raise MissingData(f"{path} is empty")
+        cols: dict[str, list[float]] = {h: [] for h in header}
+        for row in reader:
+            for h, v in zip(header, row):
+                try:
+                    cols[h].append(float(v))
+                except ValueError:
+                    cols[h].append(math.nan)
+    return cols
+
+
+def load_json(path: Path):
+    path = Path(path)
+    if not path.is_file():
+        raise MissingData(f"{path} not found")
+    with path.open() as f:
+        return json.load(f)
+
+
+def load_toml(path: Path) -> dict:
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11: config.toml is optional
+        return {}
+    path = Path(path)
+    if not path.is_file():
+        return {}
+    with path.open("rb") as f:
+        return tomllib.load(f)
+
+
+def successful(rows: list[dict]) -> list[dict]:
+    return [r for r in rows if r.get("synchronized") is True]
+
+
+def values(rows: list[dict], key: str) -> list[float]:
+    out = []
+    for r in rows:
+        v = r.get(key)
+        if isinstance(v, float) and math.isfinite(v):
+            out.append(v)
+    return out
+
+
+def median_of(rows: list[dict], key: str) -> float:
+    v = values(successful(rows), key)
+    if not v:
+        raise MissingData(f"no successful run with {key}")
+    return statistics.median(v)
+
+
+def pareto_2d(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the lower-left non-dominated points, by x then y ascending (both
+    minimized; duplicates all kept), the same rule as difflock::study::pareto_front_2d."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1], i))
+    front, best_y, g = [], math.inf, 0
+    while g < len(order):
+        gx, gy = points[order[g]]
+        end = g
+        while end < len(order) and points[order[end]][0] == gx:
+            end += 1
+        if gy < best_y:
+            j = g
+            while j < end and points[order[j]][1] == gy:
+                front.append(order[j])
+                j += 1
+            best_y = gy
+        g = end
+    return front
+
+
+def find_value(table: dict, names: list[str], contains: list[str] = ()):
+    """First number in a nested TOML dict whose key is one of `names`, else one whose key
+    contains every word of `contains`."""
+    stack = [table]
+    found = None
+    while stack:
+        t = stack.pop()
+        for k, v in t.items():
+            if isinstance(v, dict):
+                stack.append(v)
+            elif isinstance(v, (int, float)) and not isinstance(v, bool):
+                if k in names:
+                    return float(v)
+                if contains and found is None and all(w in k for w in contains):
+                    found = float(v)
+    return found
+
+
+# ----------------------------------------------------------------------------- figures
+
+@dataclass
+class Figure:
+    name: str            # file stem, e.g. "fig5_5_split_mu"
+    title: str
+    caption: str
+    path: Path | None = None
+    missing: str = ""    # why it could not be made
+    notes: list[str] = field(default_factory=list)
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, out: Path) -> Path:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+    return out
+
+
+def fig_coupling(study: Path, out: Path) -> list[str]:
+    """Fig. 2.10: coupling ratios against k = J_e^eqv / J_w."""
+    data = load_json(study / "coupling.json")
+    for key in ("k", "open_ratio", "locked_beta_ratio", "locked_delta_ratio"):
+        if key not in data:
+            raise MissingData(f"coupling.json has no '{key}'")
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+    ax[0].plot(data["k"], data["open_ratio"], color="tab:blue", label=r"$\beta_O/\gamma_O$")
+    ax[0].set_title("(a) all differentials open")
+    ax[1].plot(data["k"], data["locked_beta_ratio"], color="tab:blue", label=r"$\beta_L/\gamma_L$")
+    ax[1].plot(data["k"], data["locked_delta_ratio"], color="tab:orange", label=r"$\delta/\gamma_L$")
+    ax[1].set_title("(b) IA differential locked")
+    notes = []
+    for name, kval in (data.get("markers") or {}).items():
+        for a in ax:
+            a.axvline(kval, color="grey", ls=":", lw=1)
+        notes.append(f"{name}: k = {kval:.3g}")
+    for a in ax:
+        a.set_xscale("log")
+        a.set_xlabel(r"$k = J_e^{eqv}/J_w$")
+        a.set_ylabel("coupling ratio")
+        a.grid(True, alpha=0.3)
+        a.legend()
+    _save(fig, out)
+    return notes
+
+
+def _representative(study: Path, road: str, controller: str):
+    d = study / "representative" / road / controller
+    return load_trace(d / "trace.csv"), load_json(d / "metrics.json"), load_toml(d / "config.toml")
+
+
+def fig_roads(study: Path, out: Path) -> list[str]:
+    """Fig. 4.1: friction along the road seen by the left and right tracks."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.4))
+    drawn = 0
+    notes = []
+    for a, road in zip(ax, ROADS):
+        trace = None
+        for c in ("smc", "mpc", "lqr"):
+            try:
+                trace = _representative(study, road, c)[0]
+                break
+            except MissingData:
+                continue
+        if trace is None or "x" not in trace or "mu_1" not in trace:
+            a.set_title(f"{ROAD_TITLES[road]}: no trace")
+            notes.append(f"{road}: no representative trace with x and mu_1")
+            continue
+        a.plot(trace["x"], trace["mu_1"], label="left track (wheel 1)", color="tab:blue")
+        if "mu_2" in trace:
+            a.plot(trace["x"], trace["mu_2"], label="right track (wheel 2)", color="tab:orange")
+        a.set_title(ROAD_TITLES[road])
+        a.set_xlabel("position x [m]")
+        a.set_ylabel(r"peak friction $\mu$")
+        a.grid(True, alpha=0.3)
+        a.legend()
+        drawn += 1
+    if drawn == 0:
+        _plt().close(fig)
+        raise MissingData("no representative trace on either road")
+    _save(fig, out)
+    return notes
+
+
+def _col(trace: dict, *names: str):
+    for n in names:
+        if n in trace:
+            return trace[n]
+    return None
+
+
+def _events(metrics: dict) -> list[float]:
+    ev = []
+    if isinstance(metrics.get("t_start_s"), (int, float)):
+        ev.append(float(metrics["t_start_s"]))
+    lt = metrics.get("lock_times_s") or {}
+    if isinstance(lt.get("ia"), (int, float)):
+        ev.append(float(lt["ia"]))
+    iw = [float(lt[k]) for k in ("iw_front", "iw_rear") if isinstance(lt.get(k), (int, float))]
+    if iw:
+        ev.append(max(iw))
+    return ev
+
+
+def _window(config: dict) -> tuple[tuple[float, float], bool]:
+    clutch = config.get("clutch", {}) if isinstance(config.get("clutch"), dict) else {}
+    lb = find_value(clutch, ["omega_lb", "omega_lb_radps", "window_lb_radps", "lb_radps"], ["lb"])
+    ub = find_value(clutch, ["omega_ub", "omega_ub_radps", "window_ub_radps", "ub_radps"], ["ub"])
+    if lb is None or ub is None:
+        return DEFAULT_WINDOW, False
+    return (lb, ub), True
+
+
+def fig_representative(study: Path, road: str, controller: str, out: Path) -> list[str]:
+    """Figs. 5.2-5.4: states with the engagement window, brake and engine torques, speed."""
+    trace, metrics, config = _representative(study, road, controller)
+    t = trace.get("t")
+    w = [trace.get(f"omega_{i}") for i in range(1, 5)]
+    if t is None or any(c is None for c in w):
+        raise MissingData("trace.csv lacks t or omega_1..omega_4")
+    notes = []
+    (lb, ub), from_config = _window(config)
+    if not from_config:
+        notes.append(f"engagement window not in config.toml; drawn at DESIGN.md defaults {lb}/{ub} rad/s")
+    r = find_value(config.get("truck", {}) if isinstance(config.get("truck"), dict) else {},
+                   ["r", "r_m", "radius_m", "rolling_radius_m", "wheel_radius_m"], ["radius"])
+    if r is None:
+        r = DEFAULT_RADIUS_M
+        notes.append(f"rolling radius not in config.toml; 0 % slip line uses r = {r} m")
+    avg = [(a + b + c + d) / 4 for a, b, c, d in zip(*w)]
+    d_ia = [(a + b) / 2 - (c + d) / 2 for a, b, c, d in zip(*w)]
+    d_f = [a - b for a, b in zip(w[0], w[1])]
+    d_r = [c - d for c, d in zip(w[2], w[3])]
+    plt = _plt()
+    fig, ax = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    ax = ax.ravel()
+    ax[0].plot(t, avg, label=r"$\omega^{avg}_{1234}$", color="k")
+    v = trace.get("v")
+    if v is not None:
+        ax[0].plot(t, [x / r for x in v], color="red", lw=1, label="0 % slip ($v/r$)")
+    ref = _col(trace, "ref_omega_avg", "ref_avg", "ref_0")
+    if ref is not None:
+        ax[0].plot(t, ref, color="grey", ls="--", lw=1, label="reference")
+    ax[0].set_ylabel("rad/s")
+    ax[0].set_title("average wheel speed")
+    for a, series, title in ((ax[1], d_ia, r"IA: $\omega^\Delta_{12-34}$"),
+                             (ax[2], d_f, r"IW front: $\omega^\Delta_{12}$"),
+                             (ax[3], d_r, r"IW rear: $\omega^\Delta_{34}$")):
+        a.plot(t, series, color="k")
+        for s in (1, -1):
+            a.axhline(s * lb, color="green", lw=0.8)
+            a.axhline(s * ub, color="green", lw=0.8)
+        a.set_title(title)
+        a.set_ylabel("rad/s")
+    for i, c in enumerate(("tab:blue", "tab:orange", "tab:green", "tab:red"), start=1):
+        tb = _col(trace, f"req_T_b{i}", f"req_u_b{i}", f"T_b{i}")
+        if tb is not None:
+            ax[4].plot(t, tb, color=c, label=f"$T_{{b{i}}}$")
+    ax[4].set_title("brake torque (request)" if "req_T_b1" in trace or "req_u_b1" in trace
+                    else "brake torque (actuated)")
+    ax[4].set_ylabel("N m")
+    te = _col(trace, "req_T_e", "req_u_e", "T_e")
+    ax5b = ax[5].twinx()
+    if te is not None:
+        ax[5].plot(t, te, color="tab:purple", label="$T_e$")
+    ax[5].set_ylabel("engine torque [N m]", color="tab:purple")
+    if v is not None:
+        ax5b.plot(t, [x * 3.6 for x in v], color="k", lw=1)
+    ax5b.set_ylabel("v [km/h]")
+    ax[5].set_title("engine torque and vehicle speed")
+    ev = _events(metrics)
+    for a in ax:
+        for e in ev:
+            a.axvline(e, color="grey", ls="--", lw=0.8)
+        a.grid(True, alpha=0.3)
+    ax[0].legend(fontsize=8)
+    ax[4].legend(fontsize=8)
+    if ev:
+        lo = max(min(t), ev[0] - 1.0)
+        hi = min(max(t), ev[-1] + 1.0)
+        if hi > lo:
+            ax[0].set_xlim(lo, hi)
+    for a in ax[4:]:
+        a.set_xlabel("t [s]")
+    fig.suptitle(f"{CONTROLLER_TITLES.get(controller, controller)} on the {ROAD_TITLES[road]} road"
+                 + ("" if metrics.get("synchronized") else f" (not synchronized: {metrics.get('failure')})"))
+    _save(fig, out)
+    return notes
+
+
+def _transformed(f1, f2, f3, f4):
+    return ([(a + b + c + d) / 4 for a, b, c, d in zip(f1, f2, f3, f4)],
+            [(a + b) / 2 - (c + d) / 2 for a, b, c, d in zip(f1, f2, f3, f4)],
+            [a - b for a, b in zip(f1, f2)],
+            [c - d for c, d in zip(f3, f4)])
+
+
+def fig_estimator(study: Path, out: Path) -> list[str]:
+    """Fig. 5.1: estimated vs true tire forces in transformed coordinates."""
+    trace = load_trace(study / "estimator" / "trace.csv")
+    try:
+        metrics = load_json(study / "estimator" / "metrics.json")
+    except MissingData:
+        metrics = {}
+    t = trace.get("t")
+    true = [trace.get(f"F_{i}") for i in range(1, 5)]
+    if t is None or any(c is None for c in true):
+        raise MissingData("estimator trace lacks t or F_1..F_4")
+    names = ("avg", "ia", "iw_front", "iw_rear")
+    est_wheel = [_col(trace, f"est_F_{i}", f"est_F{i}") for i in range(1, 5)]
+    if all(c is not None for c in est_wheel):
+        est = _transformed(*est_wheel)
+    else:
+        est = [_col(trace, f"est_F_{n}", f"est_F_tilde_{n}", f"est_Ft_{n}") for n in names]
+        if all(c is None for c in est):
+            raise MissingData("estimator trace has no est_F_* columns")
+    tr = _transformed(*true)
+    plt = _plt()
+    fig, ax = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
+    titles = (r"$F^{avg}_{1234}$", r"$F^\Delta_{12-34}$", r"$F^\Delta_{12}$", r"$F^\Delta_{34}$")
+    notes = []
+    for a, ttl, tv, ev in zip(ax, titles, tr, est):
+        a.plot(t, tv, color="k", label="true")
+        if ev is not None:
+            a.plot(t, ev, color="tab:orange", ls="--", label="estimated")
+            err = [e - x for e, x in zip(ev, tv) if math.isfinite(e) and math.isfinite(x)]
+            if err:
+                rms = math.sqrt(sum(e * e for e in err) / len(err))
+                notes.append(f"{ttl}: RMS error {rms:.4g} N over {len(err)} samples")
+        a.set_ylabel(ttl + " [N]")
+        a.grid(True, alpha=0.3)
+        for e in _events(metrics):
+            a.axvline(e, color="grey", ls="--", lw=0.8)
+    ax[0].legend()
+    ax[-1].set_xlabel("t [s]")
+    _save(fig, out)
+    return notes
+
+
+def _scatter_panel(a, groups: dict[str, list[dict]], xk: str, yk: str, colors, titles):
+    for name, rows in groups.items():
+        ok = [r for r in successful(rows)
+              if isinstance(r.get(xk), float) and isinstance(r.get(yk), float)]
+        pts = [(r[xk], r[yk]) for r in ok]
+        if not pts:
+            continue
+        a.scatter([p[0] for p in pts], [p[1] for p in pts], s=12, alpha=0.5,
+                  color=colors.get(name), label=f"{titles.get(name, name)} ({len(pts)}/{len(rows)})")
+        front = [pts[i] for i in pareto_2d(pts)]
+        # Staircase through the front: the lower-left boundary of the scatter.
+        xs, ys = [], []
+        for i, (x, y) in enumerate(front):
+            if i > 0:
+                xs.append(x)
+                ys.append(front[i - 1][1])
+            xs.append(x)
+            ys.append(y)
+        a.plot(xs, ys, color=colors.get(name), lw=1.5)
+    a.set_xlabel(METRIC_LABELS.get(xk, xk))
+    a.set_ylabel(METRIC_LABELS.get(yk, yk))
+    a.grid(True, alpha=0.3)
+
+
+def fig_tradeoffs(study: Path, road: str, out: Path) -> list[str]:
+    """Figs. 5.5/5.6: trade-off scatters of all tunings with the fronts, per controller."""
+    groups, notes = {}, []
+    for c in CONTROLLERS:
+        try:
+            groups[c] = load_runs(study / "sweeps" / road / c / "runs.csv")
+        except MissingData as e:
+            notes.append(f"{c}: {e}")
+    if not groups:
+        raise MissingData(f"no sweeps for {road}")
+    pairs = (("t_sync_s", "v_loss_mps"), ("t_sync_s", "jerk_rms_mps3"),
+             ("t_sync_s", "brake_impulse_Nms"), ("t_sync_s", "engine_impulse_Nms"),
+             ("brake_impulse_Nms", "engine_impulse_Nms"), ("t_sync_s", "peak_brake_torque_Nm"))
+    plt = _plt()
+    fig, ax = plt.subplots(2, 3, figsize=(14, 8))
+    for a, (xk, yk) in zip(ax.ravel(), pairs):
+        _scatter_panel(a, groups, xk, yk, COLORS, CONTROLLER_TITLES)
+    ax.ravel()[0].legend(fontsize=8, title="successful / all")
+    fig.suptitle(f"Controller trade-offs on the {ROAD_TITLES[road]} road (lines: lower-left fronts)")
+    _save(fig, out)
+    for c, rows in groups.items():
+        notes.append(f"{CONTROLLER_TITLES[c]}: {len(successful(rows))} of {len(rows)} runs synchronized")
+    return notes
+
+
+def fig_engine_modes(study: Path, out: Path) -> list[str]:
+    """Fig. 5.7: SMC engine-torque modes, t_sync vs v_loss and brake vs engine impulse."""
+    plt = _plt()
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    notes, drawn = [], 0
+    for row, road in enumerate(ROADS):
+        groups = {}
+        for m in ENGINE_MODES:
+            try:
+                groups[m] = load_runs(study / "engine_modes" / road / m / "runs.csv")
+            except MissingData as e:
+                notes.append(f"{road}/{m}: {e}")
+        if not groups:
+            continue
+        drawn += 1
+        _scatter_panel(ax[row, 0], groups, "t_sync_s", "v_loss_mps", COLORS, MODE_TITLES)
+        _scatter_panel(ax[row, 1], groups, "brake_impulse_Nms", "engine_impulse_Nms", COLORS, MODE_TITLES)
+        ax[row, 0].set_title(f"({'ab'[row]}) {ROAD_TITLES[road]}")
+        ax[row, 0].legend(fontsize=8)
+    if drawn == 0:
+        _plt().close(fig)
+        raise MissingData("no engine-mode runs")
+    _save(fig, out)
+    return notes
+
+
+def fig_brake_actuator(study: Path, out: Path) -> list[str]:
+    """Brake-actuator sensitivity: t_sync over brake lag x dead time (failures marked)."""
+    try:
+        manifest = load_json(study / "study.json").get("brake_actuator", {})
+    except MissingData:
+        manifest = {}
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
+    notes, drawn = [], 0
+    for a, road in zip(ax, ROADS):
+        try:
+            rows = load_runs(study / "brake_actuator" / road / "runs.csv")
+        except MissingData as e:
+            notes.append(str(e))
+            a.set_title(f"{ROAD_TITLES[road]}: no data")
+            continue
+        if not rows:
+            continue
+        lag_key = manifest.get("lag_key") or next((k for k in rows[0] if "lag" in k), None)
+        dead_key = manifest.get("dead_time_key") or next((k for k in rows[0] if "dead" in k), None)
+        if lag_key is None or dead_key is None or lag_key not in rows[0] or dead_key not in rows[0]:
+            notes.append(f"{road}: cannot tell the lag and dead-time columns")
+            continue
+        lags = sorted({r[lag_key] for r in rows if isinstance(r[lag_key], float)})
+        deads = sorted({r[dead_key] for r in rows if isinstance(r[dead_key], float)})
+        grid = [[math.nan] * len(lags) for _ in deads]
+        fails = []
+        for r in rows:
+            if not isinstance(r[lag_key], float) or not isinstance(r[dead_key], float):
+                continue
+            i, j = deads.index(r[dead_key]), lags.index(r[lag_key])
+            if r.get("synchronized") is True and isinstance(r.get("t_sync_s"), float):
+                grid[i][j] = r["t_sync_s"]
+            else:
+                fails.append((j, i))
+        im = a.imshow(grid, origin="lower", aspect="auto", cmap="viridis",
+                      extent=(-0.5, len(lags) - 0.5, -0.5, len(deads) - 0.5))
+        for j, i in fails:
+            a.text(j, i, "x", ha="center", va="center", color="red", fontsize=12, fontweight="bold")
+        a.set_xticks(range(len(lags)), [f"{1e3 * x:.0f}" for x in lags])
+        a.set_yticks(range(len(deads)), [f"{1e3 * x:.0f}" for x in deads])
+        a.set_xlabel("brake lag [ms]")
+        a.set_ylabel("brake dead time [ms]")
+        a.set_title(f"{ROAD_TITLES[road]}: $t^\\Delta$ [s] (x: not synchronized)")
+        fig.colorbar(im, ax=a)
+        notes.append(f"{road}: {len(rows) - len(fails)} of {len(rows)} actuator settings synchronized")
+        drawn += 1
+    if drawn == 0:
+        _plt().close(fig)
+        raise MissingData("no brake-actuator runs")
+    _save(fig, out)
+    return notes
+
+
+def make_figures(study: Path) -> list[Figure]:
+    fig_dir = study / "figures"
+    specs = [
+        Figure("fig2_10_coupling", "Fig. 2.10: coupling against k",
+               "Coupling between shaft speeds as a function of k = J_e^eqv/J_w (from coupling.json).",
+               ),
+        Figure("fig4_1_roads", "Fig. 4.1: road friction",
+               "Peak friction seen by the left and right tracks along both roads."),
+        Figure("fig5_1_estimator", "Fig. 5.1: tire-force estimator",
+               "Estimated and true tire forces in transformed coordinates on the split-friction "
+               "road; dashed lines: start, IA lock, last IW lock."),
+    ]
+    for n, c in (("5_2", "lqr"), ("5_3", "mpc"), ("5_4", "smc")):
+        specs.append(Figure(f"fig{n}_{c}_split_mu", f"Fig. {n.replace('_', '.')}: {CONTROLLER_TITLES[c]} on split-friction",
+                            "States with the engagement window (green), 0 % slip (red), brake and engine "
+                            "torque, and vehicle speed with the representative tuning."))
+    for c in CONTROLLERS:
+        specs.append(Figure(f"rep_{c}_gravel", f"{CONTROLLER_TITLES[c]} on gravel (representative tuning)",
+                            "The representative run on the gravel road, drawn like Figs. 5.2-5.4."))
+    specs += [
+        Figure("fig5_5_split_mu", "Fig. 5.5: trade-offs on split-friction",
+               "Each dot is one tuning; lines are the lower-left fronts; failures are left out."),
+        Figure("fig5_6_gravel", "Fig. 5.6: trade-offs on gravel",
+               "Each dot is one tuning; lines are the lower-left fronts; failures are left out."),
+        Figure("fig5_7_engine_modes", "Fig. 5.7: engine-torque modes (SMC)",
+               "SMC with the engine torque zero, held at the driver's request, free, or limited "
+               "to the driver's request (the thesis's untested proposal)."),
+        Figure("brake_actuator_map", "Brake-actuator sensitivity (new)",
+               "SMC, representative tuning: synchronization time over brake lag and dead time."),
+    ]
+    makers = {
+        "fig2_10_coupling": lambda o: fig_coupling(study, o),
+        "fig4_1_roads": lambda o: fig_roads(study, o),
+        "fig5_1_estimator": lambda o: fig_estimator(study, o),
+        "fig5_2_lqr_split_mu": lambda o: fig_representative(study, "split_mu", "lqr", o),
+        "fig5_3_mpc_split_mu": lambda o: fig_representative(study, "split_mu", "mpc", o),
+        "fig5_4_smc_split_mu": lambda o: fig_representative(study, "split_mu", "smc", o),
+        "rep_lqr_gravel": lambda o: fig_representative(study, "gravel", "lqr", o),
+        "rep_mpc_gravel": lambda o: fig_representative(study, "gravel", "mpc", o),
+        "rep_smc_gravel": lambda o: fig_representative(study, "gravel", "smc", o),
+        "fig5_5_split_mu": lambda o: fig_tradeoffs(study, "split_mu", o),
+        "fig5_6_gravel": lambda o: fig_tradeoffs(study, "gravel", o),
+        "fig5_7_engine_modes": lambda o: fig_engine_modes(study, o),
+        "brake_actuator_map": lambda o: fig_brake_actuator(study, o),
+    }
+    for f in specs:
+        out = fig_dir / f"{f.name}.png"
+        if out.exists():
+            out.unlink()  # never show a stale figure from an earlier study
+        try:
+            f.notes = makers[f.name](out) or []
+            f.path = out
+        except MissingData as e:
+            f.missing = str(e)
+    return specs
+
+
+# ----------------------------------------------------------------------------- findings
+
+@dataclass
+class Finding:
+    claim: str
+    source: str
+    rule: str
+    measured: str = ""
+    verdict: str = "no data"   # "holds" | "does not hold" | "no data"
+    note: str = ""
+
+
+def _sweeps(study: Path, road: str) -> dict[str, list[dict]]:
+    out = {}
+    for c in CONTROLLERS:
+        try:
+            out[c] = load_runs(study / "sweeps" / road / c / "runs.csv")
+        except MissingData:
+            pass
+    return out
+
+
+def _modes(study: Path, road: str) -> dict[str, list[dict]]:
+    out = {}
+    for m in ENGINE_MODES:
+        try:
+            out[m] = load_runs(study / "engine_modes" / road / m / "runs.csv")
+        except MissingData:
+            pass
+    return out
+
+
+def _medians(groups: dict[str, list[dict]], key: str, names) -> dict[str, float]:
+    missing = [n for n in names if n not in groups]
+    if missing:
+        raise MissingData("missing runs for " + ", ".join(missing))
+    return {n: median_of(groups[n], key) for n in names}
+
+
+def _fmt(d: dict[str, float], unit: str, titles) -> str:
+    return ", ".join(f"{titles.get(k, k)} {v:.4g} {unit}" for k, v in d.items())
+
+
+def finding_mpc_fastest_split(study: Path) -> Finding:
+    f = Finding("MPC synchronizes fastest on split-friction but loses the most speed",
+                "§5.5.1", "median t_sync of successful runs lowest for MPC and median v_loss highest for MPC")
+    g = _sweeps(study, "split_mu")
+    t = _medians(g, "t_sync_s", CONTROLLERS)
+    v = _medians(g, "v_loss_mps", CONTROLLERS)
+    fastest = min(t, key=t.get)
+    lossiest = max(v, key=v.get)
+    f.measured = f"median t_sync: {_fmt(t, 's', CONTROLLER_TITLES)}; median v_loss: {_fmt(v, 'm/s', CONTROLLER_TITLES)}"
+    f.verdict = "holds" if fastest == "mpc" and lossiest == "mpc" else "does not hold"
+    if f.verdict != "holds":
+        f.note = (f"fastest here is {CONTROLLER_TITLES[fastest]}, largest speed loss "
+                  f"{CONTROLLER_TITLES[lossiest]}")
+    return f
+
+
+def finding_lqr_slowest_gravel(study: Path) -> Finding:
+    ratio_needed = 1.25
+    f = Finding("LQR is clearly the slowest on gravel", "§5.6.1",
+                f"median t_sync of LQR at least {ratio_needed}x the slower of MPC and SMC")
+    g = _sweeps(study, "gravel")
+    t = _medians(g, "t_sync_s", CONTROLLERS)
+    other = max(t["mpc"], t["smc"])
+    ratio = t["lqr"] / other if other > 0 else math.inf
+    succ = {c: f"{len(successful(g[c]))}/{len(g[c])}" for c in CONTROLLERS}
+    f.measured = (f"median t_sync: {_fmt(t, 's', CONTROLLER_TITLES)} (LQR / slower other = {ratio:.3g}); "
+                  f"synchronized: " + ", ".join(f"{CONTROLLER_TITLES[c]} {s}" for c, s in succ.items()))
+    f.verdict = "holds" if ratio >= ratio_needed else "does not hold"
+    return f
+
+
+def _spearman(x: list[float], y: list[float]):
+    try:
+        from scipy.stats import spearmanr
+    except ImportError:
+        raise MissingData("scipy is not available")
+    if len(x) < 8:
+        raise MissingData("fewer than 8 successful runs")
+    res = spearmanr(x, y)
+    return float(res[0]), float(res[1])
+
+
+def finding_no_tradeoff(study: Path) -> Finding:
+    rho_limit, p_limit = -0.3, 0.05
+    f = Finding("No significant trade-off between synchronization time and the other metrics "
+                "(faster also means less speed loss, jerk and effort)", "ch. 6",
+                f"a trade-off is a Spearman rank correlation between t_sync and another metric "
+                f"below {rho_limit} with p < {p_limit} (faster tuning, worse metric); holds if none, "
+                f"over every controller and road with at least 8 successful runs")
+    others = ("v_loss_mps", "jerk_rms_mps3", "brake_impulse_Nms", "engine_impulse_Nms")
+    tradeoffs, tested, worst = [], 0, None
+    for road in ROADS:
+        for c, rows in _sweeps(study, road).items():
+            ok = successful(rows)
+            for m in others:
+                pairs = [(r["t_sync_s"], r[m]) for r in ok
+                         if isinstance(r.get("t_sync_s"), float) and isinstance(r.get(m), float)]
+                try:
+                    rho, p = _spearman([a for a, _ in pairs], [b for _, b in pairs])
+                except MissingData:
+                    continue
+                if math.isnan(rho):
+                    continue
+                tested += 1
+                label = f"{CONTROLLER_TITLES[c]}/{road}/{m}: rho {rho:.2f} (p {p:.2g})"
+                if worst is None or rho < worst[0]:
+                    worst = (rho, label)
+                if rho < rho_limit and p < p_limit:
+                    tradeoffs.append(label)
+    if tested == 0:
+        raise MissingData("no sweep with enough successful runs")
+    f.measured = (f"{tested} controller/road/metric correlations; most negative: {worst[1]}"
+                  + (f"; trade-offs: {'; '.join(tradeoffs)}" if tradeoffs else ""))
+    f.verdict = "holds" if not tradeoffs else "does not hold"
+    return f
+
+
+def finding_zero_torque_split(study: Path) -> Finding:
+    f = Finding("Zero engine torque loses more speed on split-friction", "§5.7.1",
+                "median v_loss (SMC, successful runs) of mode zero above driver-hold and free")
+    v = _medians(_modes(study, "split_mu"), "v_loss_mps", ("zero", "driver_hold", "free"))
+    f.measured = "median v_loss: " + _fmt(v, "m/s", MODE_TITLES)
+    f.verdict = "holds" if v["zero"] > max(v["driver_hold"], v["free"]) else "does not hold"
+    return f
+
+
+def finding_driver_hold_gravel(study: Path) -> Finding:
+    f = Finding("On gravel the driver-hold mode costs more brake impulse", "§5.7.1",
+                "median brake impulse (SMC, successful runs) of driver-hold above free and zero")
+    b = _medians(_modes(study, "gravel"), "brake_impulse_Nms", ("zero", "driver_hold", "free"))
+    f.measured = "median brake impulse: " + _fmt(b, "N m s", MODE_TITLES)
+    f.verdict = "holds" if b["driver_hold"] > max(b["free"], b["zero"]) else "does not hold"
+    return f
+
+
+def _metric_tuple(r: dict):
+    return tuple(r.get(k) for k in ("synchronized", "t_sync_s", "v_loss_mps", "brake_impulse_Nms",
+                                    "engine_impulse_Nms"))
+
+
+def finding_engine_never_above_driver(study: Path) -> Finding:
+    f = Finding("The controller never needs more engine torque than the driver requested "
+                "(so limit-only control would do)", "§5.7.1, ch. 6",
+                "free and limit-only runs of the same tuning give identical metrics (the limit "
+                "never binds) in every tuning on both roads; otherwise the claim fails for those "
+                "tunings and the medians show what limiting costs")
+    parts, all_same, any_data = [], True, False
+    for road in ROADS:
+        m = _modes(study, road)
+        if "free" not in m or "limit_only" not in m:
+            continue
+        lim = m["limit_only"]
+        if len(lim) != len(m["free"]):
+            raise MissingData(f"{road}: free and limit-only have different run counts")
+        differ = sum(1 for a, b in zip(m["free"], lim) if _metric_tuple(a) != _metric_tuple(b))
+        any_data = True
+        all_same = all_same and differ == 0
+        detail = ""
+        try:
+            tf, tl = median_of(m["free"], "t_sync_s"), median_of(lim, "t_sync_s")
+            vf, vl = median_of(m["free"], "v_loss_mps"), median_of(lim, "v_loss_mps")
+            detail = (f" (median t_sync free {tf:.4g} s vs limit-only {tl:.4g} s; "
+                      f"v_loss {vf:.4g} vs {vl:.4g} m/s)")
+        except MissingData:
+            pass
+        parts.append(f"{ROAD_TITLES[road]}: {len(lim) - differ}/{len(lim)} tunings identical{detail}")
+    if not any_data:
+        raise MissingData("no free and limit-only engine-mode runs")
+    f.measured = "; ".join(parts)
+    f.verdict = "holds" if all_same else "does not hold"
+    return f
+
+
+def finding_mpc_low_effort_split(study: Path) -> Finding:
+    f = Finding("On split-friction the MPC has the lowest brake impulse and the lowest RMS jerk",
+                "§5.5.1", "median brake impulse and median jerk of successful runs lowest for MPC")
+    g = _sweeps(study, "split_mu")
+    b = _medians(g, "brake_impulse_Nms", CONTROLLERS)
+    j = _medians(g, "jerk_rms_mps3", CONTROLLERS)
+    f.measured = f"median brake impulse: {_fmt(b, 'N m s', CONTROLLER_TITLES)}; median jerk: {_fmt(j, 'm/s^3', CONTROLLER_TITLES)}"
+    f.verdict = "holds" if min(b, key=b.get) == "mpc" and min(j, key=j.get) == "mpc" else "does not hold"
+    return f
+
+
+def finding_smc_slowest_split(study: Path) -> Finding:
+    f = Finding("On split-friction the SMC is the slowest and the LQR second", "§5.5.1",
+                "median t_sync ordering MPC < LQR < SMC")
+    t = _medians(_sweeps(study, "split_mu"), "t_sync_s", CONTROLLERS)
+    f.measured = "median t_sync: " + _fmt(t, "s", CONTROLLER_TITLES)
+    f.verdict = "holds" if t["mpc"] < t["lqr"] < t["smc"] else "does not hold"
+    return f
+
+
+def finding_mpc_peak_brake_gravel(study: Path) -> Finding:
+    f = Finding("On gravel the best MPC tunings use roughly three times the peak brake torque "
+                "of the best SMC tunings", "§5.6.1",
+                "median peak brake torque over the t_sync-v_loss front of each controller; holds "
+                "if the MPC/SMC ratio is between 2 and 4")
+    g = _sweeps(study, "gravel")
+    meds = {}
+    for c in ("mpc", "smc"):
+        if c not in g:
+            raise MissingData(f"no {c} sweep on gravel")
+        ok = [r for r in successful(g[c]) if isinstance(r.get("t_sync_s"), float)
+              and isinstance(r.get("v_loss_mps"), float) and isinstance(r.get("peak_brake_torque_Nm"), float)]
+        if not ok:
+            raise MissingData(f"no successful {c} run on gravel with peak brake torque")
+        front = [ok[i] for i in pareto_2d([(r["t_sync_s"], r["v_loss_mps"]) for r in ok])]
+        meds[c] = statistics.median(r["peak_brake_torque_Nm"] for r in front)
+    ratio = meds["mpc"] / meds["smc"] if meds["smc"] > 0 else math.inf
+    f.measured = f"front median peak brake torque: {_fmt(meds, 'N m', CONTROLLER_TITLES)} (ratio {ratio:.3g})"
+    f.verdict = "holds" if 2.0 <= ratio <= 4.0 else "does not hold"
+    return f
+
+
+FINDINGS = (finding_mpc_fastest_split, finding_lqr_slowest_gravel, finding_no_tradeoff,
+            finding_zero_torque_split, finding_driver_hold_gravel,
+            finding_engine_never_above_driver, finding_mpc_low_effort_split,
+            finding_smc_slowest_split, finding_mpc_peak_brake_gravel)
+
+
+def compute_findings(study: Path) -> list[Finding]:
+    out = []
+    for fn in FINDINGS:
+        try:
+            out.append(fn(study))
+        except MissingData as e:
+            out.append(Finding(_CLAIMS.get(fn.__name__, fn.__name__), "", "", "", "no data", str(e)))
+    return out
+
+
+_CLAIMS = {
+    "finding_mpc_fastest_split": "MPC synchronizes fastest on split-friction but loses the most speed",
+    "finding_lqr_slowest_gravel": "LQR is clearly the slowest on gravel",
+    "finding_no_tradeoff": "No significant trade-off between synchronization time and the other metrics",
+    "finding_zero_torque_split": "Zero engine torque loses more speed on split-friction",
+    "finding_driver_hold_gravel": "On gravel the driver-hold mode costs more brake impulse",
+    "finding_engine_never_above_driver": "The controller never needs more engine torque than the driver requested",
+    "finding_mpc_low_effort_split": "On split-friction the MPC has the lowest brake impulse and the lowest RMS jerk",
+    "finding_smc_slowest_split": "On split-friction the SMC is the slowest and the LQR second",
+    "finding_mpc_peak_brake_gravel": "On gravel the best MPC tunings use roughly three times the peak brake torque of the best SMC tunings",
+}
+
+
+# ----------------------------------------------------------------------------- html
+
+def _img_tag(path: Path, alt: str) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img class="figure" alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+
+
+def _summary(study: Path) -> str:
+    try:
+        m = load_json(study / "study.json")
+    except MissingData:
+        return "<p>No study.json manifest: run counts and timings unknown.</p>"
+    rows = []
+    for k in ("difflock_version", "jobs", "runs", "failed_runs", "simulation_wall_s", "runs_per_s",
+              "report_note"):
+        if k in m:
+            v = m[k]
+            rows.append(f"<tr><th>{html.escape(k)}</th><td>{html.escape(f'{v:.4g}' if isinstance(v, float) else str(v))}</td></tr>")
+    return "<table class='summary'>" + "".join(rows) + "</table>"
+
+
+def _success_table(study: Path) -> str:
+    rows = []
+    for road in ROADS:
+        for group, names, titles in (("sweeps", CONTROLLERS, CONTROLLER_TITLES),
+                                     ("engine_modes", ENGINE_MODES, MODE_TITLES)):
+            for n in names:
+                try:
+                    runs = load_runs(study / group / road / n / "runs.csv")
+                except MissingData:
+                    continue
+                ok = successful(runs)
+                med = lambda k: (f"{statistics.median(values(ok, k)):.4g}" if values(ok, k) else "-")
+                reasons = {}
+                for r in runs:
+                    if r.get("synchronized") is not True:
+                        reasons[str(r.get("failure"))] = reasons.get(str(r.get("failure")), 0) + 1
+                top = "; ".join(f"{k} ({v})" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1])[:3])
+                rows.append(f"<tr><td>{ROAD_TITLES[road]}</td><td>{group.replace('_', ' ')}</td>"
+                            f"<td>{titles.get(n, n)}</td><td>{len(ok)}/{len(runs)}</td>"
+                            f"<td>{med('t_sync_s')}</td><td>{med('v_loss_mps')}</td><td>{med('jerk_rms_mps3')}</td>"
+                            f"<td>{med('brake_impulse_Nms')}</td><td>{med('engine_impulse_Nms')}</td>"
+                            f"<td>{html.escape(top)}</td></tr>")
+    if not rows:
+        return "<p class='missing'>No sweep data.</p>"
+    return ("<table><tr><th>road</th><th>set</th><th>controller / mode</th><th>synchronized</th>"
+            "<th>median t_sync [s]</th><th>median v_loss [m/s]</th><th>median jerk [m/s³]</th>"
+            "<th>median brake impulse [N m s]</th><th>median engine impulse [N m s]</th>"
+            "<th>most common failures</th></tr>" + "".join(rows) + "</table>")
+
+
+_CSS = """
+body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:0.5em 0 1.5em 0;font-size:0.9em}
+td,th{border:1px solid #bbb;padding:4px 6px;vertical-align:top;text-align:left}
+th{background:#eee}
+.holds{background:#d9f2d9}.doesnot{background:#f8d7d7}.nodata{background:#eee;color:#666}
+img.figure{max-width:100%;border:1px solid #ddd}
+.missing{color:#a00}
+figure{margin:1.5em 0}
+"""
+
+# Marks the page once every figure has loaded, so a reader (and the headless-browser test)
+# can tell all images decoded: data-figures="loaded/total".
+_SCRIPT = """
+window.addEventListener('load', function () {
+  var imgs = document.querySelectorAll('img.figure');
+  var ok = 0;
+  imgs.forEach(function (im) { if (im.complete && im.naturalWidth > 0) ok++; });
+  document.body.setAttribute('data-figures', ok + '/' + imgs.length);
+  var s = document.getElementById('figstatus');
+  if (s) s.textContent = ok + ' of ' + imgs.length + ' figures loaded.';
+});
+"""
+
+
+def write_html(study: Path, figures: list[Figure], findings: list[Finding]) -> Path:
+    parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+             "<title>difflock study report</title><style>", _CSS, "</style></head><body>",
+             "<h1>difflock: differential-lock synchronization study</h1>",
+             "<p>Reproduction of the study of the thesis <i>Control Design for Differential Lock "
+             "Synchronization in Heavy-Duty Trucks</i> (Chalmers 2026) on difflock's open truck "
+             "model. The thesis scaled its axes for confidentiality, so only trends and orderings "
+             "can be compared, not numbers.</p>",
+             "<h2>Study</h2>", _summary(study),
+             "<h2>Thesis findings against this study</h2>",
+             "<table><tr><th>claim (thesis)</th><th>rule used here</th><th>measured</th>"
+             "<th>verdict</th></tr>"]
+    for f in findings:
+        cls = {"holds": "holds", "does not hold": "doesnot"}.get(f.verdict, "nodata")
+        parts.append(f"<tr><td>{html.escape(f.claim)} <small>({html.escape(f.source)})</small></td>"
+                     f"<td>{html.escape(f.rule)}</td><td>{html.escape(f.measured)}"
+                     + (f"<br><i>{html.escape(f.note)}</i>" if f.note else "")
+                     + f"</td><td class='{cls}'>{html.escape(f.verdict)}</td></tr>")
+    parts.append("</table>")
+    parts.append("<p>Where a finding does not hold, the numbers are what this model gives; "
+                 "differences from the thesis come from the plant (an open Magic-Formula truck "
+                 "model instead of the OEM simulator), the actuator assumptions (DESIGN.md §3.1) "
+                 "and the unscaled grids, not from any adjustment of the data.</p>")
+    parts.append("<h2>Runs</h2>")
+    parts.append(_success_table(study))
+    parts.append("<h2>Figures</h2><p id='figstatus'></p>")
+    missing = [f for f in figures if f.path is None]
+    for f in figures:
+        if f.path is None:
+            continue
+        parts.append(f"<figure id='{f.name}'>{_img_tag(f.path, f.title)}<figcaption><b>{html.escape(f.title)}.</b> "
+                     f"{html.escape(f.caption)}")
+        if f.notes:
+            parts.append("<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in f.notes) + "</ul>")
+        parts.append("</figcaption></figure>")
+    if missing:
+        parts.append("<h2>Missing figures</h2><ul class='missing'>")
+        parts += [f"<li>{html.escape(f.title)}: {html.escape(f.missing)}</li>" for f in missing]
+        parts.append("</ul>")
+    parts.append("<h2>Study directory layout</h2><pre>" + html.escape(__doc__.split("Study directory layout", 1)[1].split("The findings table", 1)[0]) + "</pre>")
+    parts.append("<script>" + _SCRIPT + "</script></body></html>")
+    out = study / "report.html"
+    tmp = study / ".report.html.tmp"
+    tmp.write_text("".join(parts), encoding="utf-8")
+    os.replace(tmp, out)  # never leave a half-written report
+    return out
+
+
+def make_report(study: Path) -> tuple[Path, list[Figure], list[Finding]]:
+    study = Path(study)
+    if not study.is_dir():
+        raise MissingData(f"{study} is not a directory")
+    figures = make_figures(study)
+    findings = compute_findings(study)
+    return write_html(study, figures, findings), figures, findings
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 2:
+        print("usage: difflock_report.py STUDY_DIR", file=sys.stderr)
+        return 2
+    try:
+        out, figures, findings = make_report(Path(argv[1]))
+    except MissingData as e:
+        print(f"difflock report: {e}", file=sys.stderr)
+        return 2
+    made = sum(1 for f in figures if f.path is not None)
+    print(f"difflock report: {out} ({made} of {len(figures)} figures; "
+          f"{sum(1 for f in findings if f.verdict == 'holds')} of {len(findings)} findings hold, "
+          f"{sum(1 for f in findings if f.verdict == 'no data')} without data)")
+    for f in figures:
+        if f.path is None:
+            print(f"  missing {f.name}: {f.missing}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,170 @@
+"""Tests of python/difflock_report.py on a synthetic study directory (a test fixture).
+
+Run: /usr/bin/python3 -m unittest discover -s python/tests   (CTest runs it as report_python)
+The Chromium test runs when Debian's chromium is installed (scripts/setup.sh installs it);
+set DIFFLOCK_REQUIRE_CHROMIUM=1 to make its absence a failure instead of a skip.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+import difflock_report as rep  # noqa: E402
+from synthetic_study import write_synthetic_study  # noqa: E402
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def chromium() -> str | None:
+    for name in ("chromium", "chromium-browser"):
+        p = shutil.which(name)
+        if p:
+            return p
+    return None
+
+
+class ReportTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="difflock_report_test_")
+        cls.study = write_synthetic_study(Path(cls.tmp.name) / "study")
+        cls.html, cls.figures, cls.findings = rep.make_report(cls.study)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_every_figure_made_and_png_non_empty(self):
+        missing = [(f.name, f.missing) for f in self.figures if f.path is None]
+        self.assertEqual(missing, [])
+        self.assertEqual(len(self.figures), 13)
+        for f in self.figures:
+            data = f.path.read_bytes()
+            self.assertTrue(data.startswith(PNG_MAGIC), f.name)
+            self.assertGreater(len(data), 5000, f.name)
+
+    def test_verdicts_follow_the_data(self):
+        v = {f.claim: f.verdict for f in self.findings}
+        by = {f.claim.split(" (")[0]: f for f in self.findings}
+        self.assertEqual(v["MPC synchronizes fastest on split-friction but loses the most speed"], "holds")
+        self.assertEqual(v["LQR is clearly the slowest on gravel"], "holds")
+        self.assertEqual(v["Zero engine torque loses more speed on split-friction"], "holds")
+        self.assertEqual(v["On gravel the driver-hold mode costs more brake impulse"], "holds")
+        # In the fixture free and limit-only differ in engine impulse? No: the same numbers
+        # except the mode column, so the limit never bound.
+        never = [f for f in self.findings if f.claim.startswith("The controller never needs")][0]
+        self.assertEqual(never.verdict, "holds", never.measured)
+        self.assertIn("125/125 tunings identical", never.measured)
+        peak = [f for f in self.findings if "three times" in f.claim][0]
+        self.assertEqual(peak.verdict, "holds", peak.measured)
+        # The fixture makes brake and engine impulse proportional to t_sync: no trade-off.
+        notrade = [f for f in self.findings if f.claim.startswith("No significant trade-off")][0]
+        self.assertEqual(notrade.verdict, "holds", notrade.measured)
+        self.assertTrue(by)
+
+    def test_verdict_can_fail(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = write_synthetic_study(Path(d) / "s", mpc_fastest=False)
+            f = rep.finding_mpc_fastest_split(study)
+            self.assertEqual(f.verdict, "does not hold")
+            self.assertIn("fastest here is LQR", f.note)
+
+    def test_tradeoff_detected(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = write_synthetic_study(Path(d) / "s")
+            p = study / "sweeps" / "split_mu" / "smc" / "runs.csv"
+            rows = rep.load_runs(p)
+            text = p.read_text().splitlines()
+            header = text[0].split(",")
+            ti, bi = header.index("t_sync_s"), header.index("brake_impulse_Nms")
+            out = [text[0]]
+            for line in text[1:]:
+                c = line.split(",")
+                if c[ti]:
+                    c[bi] = repr(1e5 / float(c[ti]))  # faster -> more brake: a trade-off
+                out.append(",".join(c))
+            p.write_text("\n".join(out) + "\n")
+            self.assertEqual(len(rows), 125)
+            f = rep.finding_no_tradeoff(study)
+            self.assertEqual(f.verdict, "does not hold")
+            self.assertIn("SMC/split_mu/brake_impulse_Nms", f.measured)
+
+    def test_empty_study_lists_everything_missing(self):
+        with tempfile.TemporaryDirectory() as d:
+            html_path, figures, findings = rep.make_report(Path(d))
+            self.assertTrue(html_path.is_file())
+            self.assertTrue(all(f.path is None and f.missing for f in figures))
+            self.assertTrue(all(f.verdict == "no data" for f in findings))
+            text = html_path.read_text()
+            self.assertIn("Missing figures", text)
+            self.assertIn("no data", text)
+
+    def test_partial_study(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = write_synthetic_study(Path(d) / "s")
+            shutil.rmtree(study / "engine_modes")
+            (study / "coupling.json").unlink()
+            _, figures, findings = rep.make_report(study)
+            gone = {f.name for f in figures if f.path is None}
+            self.assertEqual(gone, {"fig2_10_coupling", "fig5_7_engine_modes"})
+            nodata = {f.claim for f in findings if f.verdict == "no data"}
+            self.assertIn("Zero engine torque loses more speed on split-friction", nodata)
+
+    def test_pareto_matches_brute_force(self):
+        rng = random.Random(5)
+        for _ in range(300):
+            n = rng.randint(0, 40)
+            pts = [(rng.randint(0, 6) * 0.5, rng.randint(0, 6) * 0.25) for _ in range(n)]
+            brute = [i for i, p in enumerate(pts)
+                     if not any(q[0] <= p[0] and q[1] <= p[1] and q != p for q in pts)]
+            self.assertEqual(sorted(rep.pareto_2d(pts)), brute)
+
+    def test_html_embeds_every_figure(self):
+        text = self.html.read_text()
+        self.assertEqual(len(re.findall(r'<img class="figure"', text)), 13)
+        self.assertNotIn('src="figures/', text)  # self-contained
+
+    @unittest.skipUnless(chromium() or os.environ.get("DIFFLOCK_REQUIRE_CHROMIUM"), "chromium not installed")
+    def test_opens_in_headless_chromium(self):
+        exe = chromium()
+        self.assertIsNotNone(exe, "DIFFLOCK_REQUIRE_CHROMIUM is set but chromium is missing")
+        with tempfile.TemporaryDirectory() as profile:
+            shot = Path(profile) / "shot.png"
+            common = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                      "--no-first-run", "--disable-background-networking",
+                      "--disable-component-update", "--disable-sync", "--disable-extensions",
+                      f"--user-data-dir={profile}", "--virtual-time-budget=10000"]
+            url = self.html.resolve().as_uri()
+            dom = subprocess.run(common + ["--enable-logging=stderr", "--v=0", "--dump-dom", url],
+                                 capture_output=True, text=True, timeout=120)
+            self.assertEqual(dom.returncode, 0, dom.stderr[-2000:])
+            m = re.search(r'data-figures="(\d+)/(\d+)"', dom.stdout)
+            self.assertIsNotNone(m, "the page's load script did not run")
+            self.assertEqual(m.group(1), m.group(2))
+            self.assertEqual(int(m.group(2)), 13)
+            # Console errors of the page (Chromium logs them as "CONSOLE" lines).
+            console_errors = [l for l in dom.stderr.splitlines()
+                              if "CONSOLE" in l and ("Uncaught" in l or "Error" in l)]
+            self.assertEqual(console_errors, [])
+            res = subprocess.run(common + [f"--screenshot={shot}", "--window-size=1280,4000", url],
+                                 capture_output=True, text=True, timeout=120)
+            self.assertEqual(res.returncode, 0, res.stderr[-2000:])
+            data = shot.read_bytes()
+            self.assertTrue(data.startswith(PNG_MAGIC))
+            self.assertGreater(len(data), 20000)
+
+
+if __name__ == "__main__":
+    unittest.main()
