@@ -23,5 +23,6 @@ inline constexpr int kExitBadInput = 2;  ///< bad flags, files, keys or values
 
 // One registration function per subcommand file; main.cpp calls each of them.
 void add_analyze(CLI::App& app, Action& action);
+void add_report(CLI::App& app, Action& action);
 
 }  // namespace difflock::cli

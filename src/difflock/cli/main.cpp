@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   cli::Action action;
   cli::add_analyze(app, action);
+  cli::add_report(app, action);
 
   try {
     app.parse(argc, argv);
