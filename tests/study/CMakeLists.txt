@@ -14,3 +14,4 @@ if(DIFFLOCK_REPORT_PYTHON)
   set_tests_properties(report_python PROPERTIES TIMEOUT 600 LABELS "report;slow"
                        ENVIRONMENT "DIFFLOCK_REQUIRE_CHROMIUM=1;MPLBACKEND=Agg")
 endif()
+difflock_add_test(NAME test_study_plan SOURCES test_study.cpp LIBS difflock::study)

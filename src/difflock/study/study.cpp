@@ -1,0 +1,153 @@
+#include "difflock/study/study.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+#include "difflock/common/output_dir.hpp"
+#include "difflock/study/grid.hpp"
+
+namespace difflock::study {
+namespace {
+
+std::string index3(std::size_t i) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%03zu", i);
+  return buf;
+}
+
+Overrides representative(const std::string& controller, std::size_t index) {
+  const auto tunings = expand_grid(builtin_grid("thesis_" + controller));
+  if (index >= tunings.size()) {
+    throw std::invalid_argument("representative tuning index " + std::to_string(index) +
+                                " outside the " + controller + " grid");
+  }
+  return tunings[index];
+}
+
+}  // namespace
+
+StudyPlan make_study_plan(const std::filesystem::path& out_dir, const StudyDefinition& def) {
+  StudyPlan plan;
+  plan.definition = def;
+  auto begin_part = [&](std::string dir, bool sweep) {
+    plan.parts.push_back({std::move(dir), plan.specs.size(), 0, sweep});
+  };
+  auto end_part = [&] { plan.parts.back().count = plan.specs.size() - plan.parts.back().first; };
+
+  for (const auto& road : def.roads) {
+    for (const auto& c : def.controllers) {
+      begin_part("sweeps/" + road.name + "/" + c, true);
+      const auto tunings = expand_grid(builtin_grid("thesis_" + c));
+      for (std::size_t i = 0; i < tunings.size(); ++i) {
+        plan.specs.push_back(
+            {road.name + "/" + c + "/" + index3(i), road.scenario, c, tunings[i], {}});
+      }
+      end_part();
+    }
+  }
+  for (const auto& road : def.roads) {
+    const auto tunings = expand_grid(builtin_grid("thesis_" + def.engine_mode_controller));
+    for (const auto& mode : def.engine_modes) {
+      begin_part("engine_modes/" + road.name + "/" + mode, true);
+      for (std::size_t i = 0; i < tunings.size(); ++i) {
+        Overrides o = tunings[i];
+        o.push_back({def.engine_mode_key, mode});
+        plan.specs.push_back(
+            {road.name + "/" + def.engine_mode_controller + "_" + mode + "/" + index3(i),
+             road.scenario,
+             def.engine_mode_controller,
+             std::move(o),
+             {}});
+      }
+      end_part();
+    }
+  }
+  for (const auto& road : def.roads) {
+    for (const auto& c : def.controllers) {
+      const std::string dir = "representative/" + road.name + "/" + c;
+      begin_part(dir, false);
+      plan.specs.push_back({road.name + "/" + c + "/representative", road.scenario, c,
+                            representative(c, def.representative_tuning), out_dir / dir});
+      end_part();
+    }
+  }
+  {
+    const auto road = std::find_if(def.roads.begin(), def.roads.end(), [&](const StudyRoad& r) {
+      return r.name == def.estimator_road;
+    });
+    if (road == def.roads.end()) throw std::invalid_argument("estimator road is not a study road");
+    begin_part("estimator", false);
+    plan.specs.push_back({road->name + "/" + def.estimator_controller + "/estimator",
+                          road->scenario, def.estimator_controller,
+                          representative(def.estimator_controller, def.representative_tuning),
+                          out_dir / "estimator"});
+    end_part();
+  }
+  const auto brake = expand_grid(builtin_grid(def.brake_grid));
+  const auto rep = representative(def.brake_controller, def.representative_tuning);
+  for (const auto& road : def.roads) {
+    begin_part("brake_actuator/" + road.name, true);
+    for (std::size_t i = 0; i < brake.size(); ++i) {
+      Overrides o = rep;
+      o.insert(o.end(), brake[i].begin(), brake[i].end());
+      plan.specs.push_back({road.name + "/" + def.brake_controller + "_brake/" + index3(i),
+                            road.scenario,
+                            def.brake_controller,
+                            std::move(o),
+                            {}});
+    }
+    end_part();
+  }
+  return plan;
+}
+
+void write_study_outputs(const std::filesystem::path& out_dir, const StudyPlan& plan,
+                         const std::vector<nlohmann::json>& metrics, const nlohmann::json& coupling,
+                         const nlohmann::json& manifest) {
+  if (metrics.size() != plan.specs.size()) {
+    throw std::invalid_argument("write_study_outputs: one metrics object per run is needed");
+  }
+  std::size_t failed = 0;
+  for (const auto& m : metrics) {
+    const auto it = m.find("synchronized");
+    if (it == m.end() || !it->is_boolean() || !it->get<bool>()) ++failed;
+  }
+  for (const auto& part : plan.parts) {
+    const std::vector<RunSpec> specs(
+        plan.specs.begin() + static_cast<std::ptrdiff_t>(part.first),
+        plan.specs.begin() + static_cast<std::ptrdiff_t>(part.first + part.count));
+    const std::vector<nlohmann::json> m(
+        metrics.begin() + static_cast<std::ptrdiff_t>(part.first),
+        metrics.begin() + static_cast<std::ptrdiff_t>(part.first + part.count));
+    const auto dir = out_dir / part.dir;
+    std::filesystem::create_directories(dir);
+    if (part.sweep) {
+      write_file_atomically(dir / "runs.csv", format_runs_csv(specs, m));
+      write_file_atomically(dir / "pareto.csv", format_pareto_csv(specs, m));
+    } else if (!std::filesystem::exists(dir / "metrics.json")) {
+      // The RunFunction writes metrics.json beside the trace; make sure it is there.
+      write_file_atomically(dir / "metrics.json", m.front().dump(2) + "\n");
+    }
+  }
+  if (coupling.is_object())
+    write_file_atomically(out_dir / "coupling.json", coupling.dump(2) + "\n");
+  nlohmann::json study = manifest.is_object() ? manifest : nlohmann::json::object();
+  study["runs"] = plan.specs.size();
+  study["failed_runs"] = failed;
+  study["roads"] = nlohmann::json::array();
+  for (const auto& r : plan.definition.roads)
+    study["roads"].push_back({{"name", r.name}, {"scenario", r.scenario}});
+  study["controllers"] = plan.definition.controllers;
+  study["engine_modes"] = plan.definition.engine_modes;
+  study["representative_tuning"] = plan.definition.representative_tuning;
+  study["brake_actuator"] = {{"lag_key", plan.definition.lag_key},
+                             {"dead_time_key", plan.definition.dead_time_key},
+                             {"controller", plan.definition.brake_controller}};
+  study["parts"] = nlohmann::json::array();
+  for (const auto& p : plan.parts)
+    study["parts"].push_back({{"dir", p.dir}, {"runs", p.count}});
+  write_file_atomically(out_dir / "study.json", study.dump(2) + "\n");
+}
+
+}  // namespace difflock::study
