@@ -15,3 +15,7 @@ if(DIFFLOCK_REPORT_PYTHON)
                        ENVIRONMENT "DIFFLOCK_REQUIRE_CHROMIUM=1;MPLBACKEND=Agg")
 endif()
 difflock_add_test(NAME test_study_plan SOURCES test_study.cpp LIBS difflock::study)
+
+# Through the executable: sweep vs simulate bit for bit, thread counts, Ctrl-C.
+difflock_add_test(NAME test_study_cli SOURCES test_sweep_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_study_cli difflock_cli)

@@ -56,10 +56,12 @@ TEST(StudyPlan, EveryPartOfIssue6) {
   };
   EXPECT_EQ(part("sweeps/split_mu/lqr").count, 125U);
   EXPECT_EQ(part("sweeps/gravel/smc").count, 125U);
-  for (const char* m : {"zero", "driver_hold", "free", "limit_only"}) {
+  for (const auto& [m, value] :
+       {std::pair{"zero", "zero"}, std::pair{"driver_hold", "driver-hold"},
+        std::pair{"free", "free"}, std::pair{"limit_only", "limit-only"}}) {
     const auto& p = part(std::string("engine_modes/gravel/") + m);
     EXPECT_EQ(p.count, 125U);
-    EXPECT_TRUE(has(plan.specs[p.first].overrides, plan.definition.engine_mode_key, m));
+    EXPECT_TRUE(has(plan.specs[p.first].overrides, "engine.mode", value));
     EXPECT_EQ(plan.specs[p.first].controller, "smc");
   }
   const auto smc = ds::expand_grid(ds::builtin_grid("thesis_smc"));
@@ -68,7 +70,7 @@ TEST(StudyPlan, EveryPartOfIssue6) {
   EXPECT_TRUE(has(rep.overrides, "smc.k1", "27.5"));  // the centre of the grid
   EXPECT_EQ(rep.trace_dir, out / "representative/split_mu/smc");
   EXPECT_EQ(plan.specs[part("estimator").first].trace_dir, out / "estimator");
-  EXPECT_EQ(plan.specs[part("estimator").first].scenario, "split_mu");
+  EXPECT_EQ(plan.specs[part("estimator").first].scenario, "split-mu");
   const auto& brake = part("brake_actuator/gravel");
   EXPECT_EQ(brake.count, 60U);
   const auto& b0 = plan.specs[brake.first].overrides;

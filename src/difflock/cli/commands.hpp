@@ -25,5 +25,7 @@ inline constexpr int kExitBadInput = 2;  ///< bad flags, files, keys or values
 void add_analyze(CLI::App& app, Action& action);
 void add_simulate(CLI::App& app, Action& action);
 void add_report(CLI::App& app, Action& action);
+void add_sweep(CLI::App& app, Action& action);
+void add_study(CLI::App& app, Action& action);
 
 }  // namespace difflock::cli

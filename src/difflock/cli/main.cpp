@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   cli::add_analyze(app, action);
   cli::add_simulate(app, action);
   cli::add_report(app, action);
+  cli::add_sweep(app, action);
+  cli::add_study(app, action);
 
   try {
     app.parse(argc, argv);

@@ -30,5 +30,5 @@ ${_entries}  };
 " @ONLY)
 
 difflock_add_module(NAME study
-  SOURCES pareto.cpp grid.cpp thread_pool.cpp sweep.cpp study.cpp ${_generated}
-  DEPS difflock::common tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)
+  SOURCES pareto.cpp grid.cpp thread_pool.cpp sweep.cpp study.cpp sim_run.cpp ${_generated}
+  DEPS difflock::common difflock::sim tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)

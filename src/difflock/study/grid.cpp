@@ -28,13 +28,15 @@ constexpr std::size_t kMaxTunings = 1'000'000;
 }
 
 bool is_valid_key(std::string_view key) {
-  // Dotted config path: at least two non-empty segments of [a-z0-9_], first char a letter.
+  // Dotted config path: at least two non-empty segments of [A-Za-z0-9_], starting lowercase
+  // (table names are lowercase; keys carry unit suffixes like _Nm).
   if (key.empty() || key.front() == '.' || key.back() == '.') return false;
   if (key.find('.') == std::string_view::npos) return false;
   if (!(key.front() >= 'a' && key.front() <= 'z')) return false;
   char prev = ' ';
   for (char c : key) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.';
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '.';
     if (!ok) return false;
     if (c == '.' && prev == '.') return false;
     prev = c;
@@ -70,7 +72,7 @@ void flatten_fixed(const std::string& source, const toml::table& table, const st
     }
     const std::string where = "fixed." + key;
     if (!is_valid_key(key)) {
-      fail(source, &node, where, "not a config key of the form table.name (lowercase, digits, _)");
+      fail(source, &node, where, "not a config key of the form table.name (letters, digits, _)");
     }
     out.emplace_back(key, number_of(source, node, where));
   }
@@ -93,7 +95,7 @@ GridAxis parse_axis(const std::string& source, const toml::table& t, std::size_t
   axis.key = key_node->value<std::string>().value_or("");
   if (!is_valid_key(axis.key)) {
     fail(source, key_node, base + ".key",
-         "'" + axis.key + "' is not a config key of the form table.name (lowercase, digits, _)");
+         "'" + axis.key + "' is not a config key of the form table.name (letters, digits, _)");
   }
   const std::string where = base + " (" + axis.key + ")";
   const bool has_values = t.contains("values");

@@ -49,12 +49,12 @@ StudyPlan make_study_plan(const std::filesystem::path& out_dir, const StudyDefin
   for (const auto& road : def.roads) {
     const auto tunings = expand_grid(builtin_grid("thesis_" + def.engine_mode_controller));
     for (const auto& mode : def.engine_modes) {
-      begin_part("engine_modes/" + road.name + "/" + mode, true);
+      begin_part("engine_modes/" + road.name + "/" + mode.name, true);
       for (std::size_t i = 0; i < tunings.size(); ++i) {
         Overrides o = tunings[i];
-        o.push_back({def.engine_mode_key, mode});
+        o.push_back({def.engine_mode_key, mode.value});
         plan.specs.push_back(
-            {road.name + "/" + def.engine_mode_controller + "_" + mode + "/" + index3(i),
+            {road.name + "/" + def.engine_mode_controller + "_" + mode.name + "/" + index3(i),
              road.scenario,
              def.engine_mode_controller,
              std::move(o),
@@ -139,7 +139,9 @@ void write_study_outputs(const std::filesystem::path& out_dir, const StudyPlan& 
   for (const auto& r : plan.definition.roads)
     study["roads"].push_back({{"name", r.name}, {"scenario", r.scenario}});
   study["controllers"] = plan.definition.controllers;
-  study["engine_modes"] = plan.definition.engine_modes;
+  study["engine_modes"] = nlohmann::json::array();
+  for (const auto& m : plan.definition.engine_modes)
+    study["engine_modes"].push_back(m.name);
   study["representative_tuning"] = plan.definition.representative_tuning;
   study["brake_actuator"] = {{"lag_key", plan.definition.lag_key},
                              {"dead_time_key", plan.definition.dead_time_key},

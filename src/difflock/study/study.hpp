@@ -34,8 +34,13 @@ struct StudyRoad {
   std::string scenario;  ///< scenario passed to the RunFunction
 };
 
+struct EngineMode {
+  std::string name;   ///< directory name: "zero", "driver_hold", "free", "limit_only"
+  std::string value;  ///< value of the engine-mode key: "zero", "driver-hold", ...
+};
+
 struct StudyDefinition {
-  std::vector<StudyRoad> roads{{"split_mu", "split_mu"}, {"gravel", "gravel"}};
+  std::vector<StudyRoad> roads{{"split_mu", "split-mu"}, {"gravel", "gravel"}};
   std::vector<std::string> controllers{"lqr", "mpc", "smc"};
   /// Index into each controller's 125-tuning grid used for the representative runs, the
   /// estimator run and the brake map: 62 is the centre of the 5x5x5 grid (every parameter
@@ -43,7 +48,10 @@ struct StudyDefinition {
   std::size_t representative_tuning = 62;
   std::string engine_mode_controller = "smc";
   std::string engine_mode_key = "engine.mode";  ///< config key of the engine-torque mode
-  std::vector<std::string> engine_modes{"zero", "driver_hold", "free", "limit_only"};
+  std::vector<EngineMode> engine_modes{{"zero", "zero"},
+                                       {"driver_hold", "driver-hold"},
+                                       {"free", "free"},
+                                       {"limit_only", "limit-only"}};
   std::string estimator_road = "split_mu";  ///< thesis §5.1 uses the split-friction road
   std::string estimator_controller = "smc";
   std::string brake_grid = "brake_actuator";  ///< built-in grid (configs/grids/)

@@ -1,0 +1,43 @@
+#include "difflock/study/sim_run.hpp"
+
+#include <sstream>
+
+#include "difflock/common/config.hpp"
+#include "difflock/common/output_dir.hpp"
+#include "difflock/sim/metrics.hpp"
+#include "difflock/sim/scenario.hpp"
+#include "difflock/sim/simulation.hpp"
+
+namespace difflock::study {
+
+RunFunction simulator_run_function() {
+  return [](const RunSpec& spec) -> nlohmann::json {
+    ConfigDocument doc = sim::load_scenario(spec.scenario);
+    if (!spec.controller.empty()) apply_override(doc, "sim.controller=\"" + spec.controller + "\"");
+    std::vector<std::string> sets;
+    sets.reserve(spec.overrides.size());
+    for (const auto& o : spec.overrides)
+      sets.push_back(o.key + "=" + o.value);
+    sim::apply_overrides(doc, sets);
+    const sim::PreparedScenario prep = sim::prepare(doc);
+    const bool trace = !spec.trace_dir.empty();
+    const sim::RunResult r =
+        sim::run(prep, {.record_trace = trace, .measure_controller_time = false});
+    nlohmann::json metrics = sim::to_json(r.metrics);
+    if (trace) {
+      std::filesystem::create_directories(spec.trace_dir);
+      std::ostringstream csv;
+      r.trace.write_csv(csv);
+      write_file_atomically(spec.trace_dir / "trace.csv", csv.str());
+      write_file_atomically(spec.trace_dir / "metrics.json", metrics.dump(2) + "\n");
+      write_file_atomically(
+          spec.trace_dir / "config.toml",
+          "# difflock study: fully resolved configuration of this run; rerun with\n"
+          "#   difflock simulate --scenario config.toml --out DIR\n" +
+              to_toml_string(prep.resolved));
+    }
+    return metrics;
+  };
+}
+
+}  // namespace difflock::study

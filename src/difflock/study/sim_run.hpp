@@ -1,0 +1,20 @@
+#pragma once
+// The RunFunction of the product: one closed-loop simulation through sim/ per RunSpec,
+// done exactly the way `difflock simulate` does it, so a row of runs.csv equals the
+// metrics.json of `difflock simulate --scenario S --controller C --set K=V ...`
+// bit for bit (a test checks this):
+//   load_scenario(spec.scenario); sim.controller = spec.controller; every override as --set;
+//   prepare(); run().
+// metrics are sim::to_json(metrics) only: the wall-clock controller timing that simulate
+// adds under "timing" is not reproducible and never enters runs.csv.
+// With spec.trace_dir set, trace.csv, metrics.json and config.toml are written there (the
+// same three files simulate writes; the directory is created).
+
+#include "difflock/study/sweep.hpp"
+
+namespace difflock::study {
+
+/// Thread-safe: each call prepares and runs its own world and controller.
+RunFunction simulator_run_function();
+
+}  // namespace difflock::study
