@@ -366,10 +366,17 @@ def fig_representative(study: Path, road: str, controller: str, out: Path) -> li
     ax[4].set_title("brake torque (request)" if "req_T_b1" in trace or "req_u_b1" in trace
                     else "brake torque (actuated)")
     ax[4].set_ylabel("N m")
-    te = _col(trace, "req_T_e", "req_u_e", "T_e")
     ax5b = ax[5].twinx()
-    if te is not None:
-        ax[5].plot(t, te, color="tab:purple", label="$T_e$")
+    if "T_e" in trace:
+        ax[5].plot(t, trace["T_e"], color="tab:purple", label="$T_e$ delivered")
+    if "driver_T_e" in trace:
+        ax[5].plot(t, trace["driver_T_e"], color="tab:grey", ls=":", label="driver request")
+    req = _col(trace, "req_T_e", "req_u_e")
+    override = trace.get("req_engine_override")
+    if req is not None:
+        shown = req if override is None else [q if o > 0.5 else math.nan for q, o in zip(req, override)]
+        ax[5].plot(t, shown, color="tab:purple", ls="--", lw=1, label="controller request")
+    ax[5].legend(fontsize=7, loc="lower left")
     ax[5].set_ylabel("engine torque [N m]", color="tab:purple")
     if v is not None:
         ax5b.plot(t, [x * 3.6 for x in v], color="k", lw=1)
@@ -384,7 +391,7 @@ def fig_representative(study: Path, road: str, controller: str, out: Path) -> li
     ax[4].legend(fontsize=8)
     if ev:
         lo = max(min(t), ev[0] - 1.0)
-        hi = min(max(t), ev[-1] + 1.0)
+        hi = min(max(t), ev[-1] + 1.0) if metrics.get("synchronized") else max(t)
         if hi > lo:
             ax[0].set_xlim(lo, hi)
     for a in ax[4:]:
@@ -711,6 +718,8 @@ def _spearman(x: list[float], y: list[float]):
         raise MissingData("scipy is not available")
     if len(x) < 8:
         raise MissingData("fewer than 8 successful runs")
+    if len(set(x)) < 2 or len(set(y)) < 2:
+        raise MissingData("constant metric: no correlation defined")
     res = spearmanr(x, y)
     return float(res[0]), float(res[1])
 
@@ -777,8 +786,9 @@ def finding_engine_never_above_driver(study: Path) -> Finding:
     f = Finding("The controller never needs more engine torque than the driver requested "
                 "(so limit-only control would do)", "§5.7.1, ch. 6",
                 "free and limit-only runs of the same tuning give identical metrics (the limit "
-                "never binds) in every tuning on both roads; otherwise the claim fails for those "
-                "tunings and the medians show what limiting costs")
+                "never binds) in every tuning on both roads, and in the representative SMC traces "
+                "the engine request never exceeds the driver's by more than 1 N m; otherwise the "
+                "claim fails and the medians show what limiting costs")
     parts, all_same, any_data = [], True, False
     for road in ROADS:
         m = _modes(study, road)
@@ -799,10 +809,32 @@ def finding_engine_never_above_driver(study: Path) -> Finding:
         except MissingData:
             pass
         parts.append(f"{ROAD_TITLES[road]}: {len(lim) - differ}/{len(lim)} tunings identical{detail}")
+    # Direct evidence where traces exist: the representative SMC runs (free mode).
+    tol_Nm = 1.0
+    excess_seen = False
+    for road in ROADS:
+        try:
+            trace, metrics, _ = _representative(study, road, "smc")
+        except MissingData:
+            continue
+        req, drv, ovr, t = (trace.get("req_T_e"), trace.get("driver_T_e"),
+                            trace.get("req_engine_override"), trace.get("t"))
+        if None in (req, drv, ovr, t):
+            continue
+        t0 = metrics.get("t_start_s")
+        t1 = metrics.get("t_end_s") if isinstance(metrics.get("t_end_s"), (int, float)) else max(t)
+        if not isinstance(t0, (int, float)):
+            continue
+        excess = [q - d for ti, q, d, o in zip(t, req, drv, ovr) if t0 <= ti <= t1 and o > 0.5]
+        if excess:
+            worst = max(excess)
+            excess_seen = excess_seen or worst > tol_Nm
+            parts.append(f"{ROAD_TITLES[road]} representative SMC run: max(request - driver) = {worst:.4g} N m")
+            any_data = True
     if not any_data:
-        raise MissingData("no free and limit-only engine-mode runs")
+        raise MissingData("no free and limit-only engine-mode runs and no representative SMC trace")
     f.measured = "; ".join(parts)
-    f.verdict = "holds" if all_same else "does not hold"
+    f.verdict = "holds" if all_same and not excess_seen else "does not hold"
     return f
 
 

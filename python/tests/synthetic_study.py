@@ -50,7 +50,8 @@ def _trace(path: Path, road: str, seed: int):
     path.parent.mkdir(parents=True, exist_ok=True)
     cols = (["t", "x", "v"] + [f"omega_{i}" for i in range(1, 5)] + [f"F_{i}" for i in range(1, 5)]
             + ["T_e"] + [f"T_b{i}" for i in range(1, 5)] + [f"mu_{i}" for i in range(1, 5)]
-            + [f"est_F_{i}" for i in range(1, 5)] + ["req_T_e"] + [f"req_T_b{i}" for i in range(1, 5)])
+            + [f"est_F_{i}" for i in range(1, 5)] + ["req_T_e"] + [f"req_T_b{i}" for i in range(1, 5)]
+            + ["driver_T_e", "req_engine_override"])
     with path.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(cols)
@@ -65,7 +66,8 @@ def _trace(path: Path, road: str, seed: int):
             est = [fv + rng.gauss(0, 50) for fv in forces]
             mu = [0.1, 0.8, 0.1, 0.8] if road == "split_mu" else [max(0, rng.gauss(0.2, 0.1)) for _ in range(4)]
             tb = [3000 * spin / 6, 0, 1500 * spin / 6, 0]
-            w.writerow([t, x, v - 0.01 * t] + om + forces + [8000] + tb + mu + est + [8000] + tb)
+            w.writerow([t, x, v - 0.01 * t] + om + forces + [8000] + tb + mu + est + [8000 - 500 * spin / 6] + tb
+                      + [8000, 1 if t >= 2.0 else 0])
 
 
 def write_synthetic_study(root: Path, mpc_fastest: bool = True) -> Path:

@@ -67,6 +67,7 @@ class ReportTest(unittest.TestCase):
         never = [f for f in self.findings if f.claim.startswith("The controller never needs")][0]
         self.assertEqual(never.verdict, "holds", never.measured)
         self.assertIn("125/125 tunings identical", never.measured)
+        self.assertIn("max(request - driver) = 0 N m", never.measured)
         peak = [f for f in self.findings if "three times" in f.claim][0]
         self.assertEqual(peak.verdict, "holds", peak.measured)
         # The fixture makes brake and engine impulse proportional to t_sync: no trade-off.
@@ -80,6 +81,23 @@ class ReportTest(unittest.TestCase):
             f = rep.finding_mpc_fastest_split(study)
             self.assertEqual(f.verdict, "does not hold")
             self.assertIn("fastest here is LQR", f.note)
+
+    def test_engine_above_driver_detected(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = write_synthetic_study(Path(d) / "s")
+            p = study / "representative" / "gravel" / "smc" / "trace.csv"
+            lines = p.read_text().splitlines()
+            h = lines[0].split(",")
+            qi = h.index("req_T_e")
+            out = [lines[0]]
+            for line in lines[1:]:
+                c = line.split(",")
+                c[qi] = "9000"  # above the driver's 8000 N m
+                out.append(",".join(c))
+            p.write_text("\n".join(out) + "\n")
+            f = rep.finding_engine_never_above_driver(study)
+            self.assertEqual(f.verdict, "does not hold")
+            self.assertIn("= 1000 N m", f.measured)
 
     def test_tradeoff_detected(self):
         with tempfile.TemporaryDirectory() as d:
