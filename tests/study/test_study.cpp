@@ -114,3 +114,20 @@ TEST(StudyPlan, WritesTheLayoutTheReportReads) {
   EXPECT_NE(csv.find("split_mu/lqr/000"), std::string::npos);
   fs::remove_all(out);
 }
+
+TEST(StudyPlan, CouplingDataMatchesTheClosedFormsAndMarksTheGears) {
+  const auto j = ds::coupling_data();
+  ASSERT_EQ(j["k"].size(), 201U);
+  for (std::size_t i = 0; i < j["k"].size(); i += 25) {
+    const double k = j["k"][i].get<double>();
+    // (2.17), (2.19) with J_e^eqv = k J_w: independent closed forms as the oracle.
+    EXPECT_NEAR(j["open_ratio"][i].get<double>(), -k / (3 * k + 16), 1e-12);
+    EXPECT_NEAR(j["locked_beta_ratio"][i].get<double>(), -(k + 2) / (k + 6), 1e-12);
+    EXPECT_NEAR(j["locked_delta_ratio"][i].get<double>(), 2 / (k + 6), 1e-12);
+  }
+  // DESIGN.md 3.1: gear 9 gives k ~ 5, gear 6 k ~ 23 (5.2 kg m^2, N_IW 3.42, J_w 50).
+  EXPECT_NEAR(j["markers"]["split_mu (gear 9)"].get<double>(), 5.2 * 2.08 * 2.08 * 3.42 * 3.42 / 50,
+              1e-9);
+  EXPECT_NEAR(j["markers"]["gravel (gear 6)"].get<double>(), 5.2 * 4.35 * 4.35 * 3.42 * 3.42 / 50,
+              1e-9);
+}

@@ -227,3 +227,39 @@ TEST(SweepCli, InterruptLeavesPreviousRunsCsvAndANamedPartialFile) {
   }
   fs::remove_all(dir);
 }
+
+// The main job end to end (needs the controllers in the simulator; skipped before they are).
+TEST(StudyCli, WholeStudyWritesEveryPartAndTheReport) {
+  if (test_controller() == "none") GTEST_SKIP() << "this build's simulator has no controllers yet";
+  const auto dir = fresh_dir("study_cli");
+  const auto out = dir / "study";
+  ASSERT_EQ(run(kExe + " study --jobs 2 --out " + out.string()), 0);
+  const auto manifest = nlohmann::json::parse(read(out / "study.json"));
+  EXPECT_EQ(manifest["runs"], 1877);
+  std::printf("study: %s s simulation wall, %s runs/s\n",
+              manifest["simulation_wall_s"].dump().c_str(), manifest["runs_per_s"].dump().c_str());
+  for (const char* road : {"split_mu", "gravel"}) {
+    for (const char* c : {"lqr", "mpc", "smc"}) {
+      const auto runs = read(out / "sweeps" / road / c / "runs.csv");
+      EXPECT_EQ(std::count(runs.begin(), runs.end(), '\n'), 126) << road << c;
+      EXPECT_TRUE(fs::is_regular_file(out / "sweeps" / road / c / "pareto.csv"));
+      EXPECT_TRUE(fs::is_regular_file(out / "representative" / road / c / "trace.csv"));
+    }
+    for (const char* m : {"zero", "driver_hold", "free", "limit_only"}) {
+      EXPECT_TRUE(fs::is_regular_file(out / "engine_modes" / road / m / "runs.csv")) << m;
+    }
+    EXPECT_TRUE(fs::is_regular_file(out / "brake_actuator" / road / "runs.csv"));
+  }
+  EXPECT_TRUE(fs::is_regular_file(out / "estimator" / "trace.csv"));
+  EXPECT_TRUE(fs::is_regular_file(out / "coupling.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "report.html"));
+  std::size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(out / "figures")) {
+    if (e.path().extension() == ".png") {
+      ++pngs;
+      EXPECT_GT(fs::file_size(e.path()), 1000U) << e.path();
+    }
+  }
+  EXPECT_GE(pngs, 1U);
+  fs::remove_all(dir);
+}

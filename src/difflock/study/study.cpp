@@ -4,7 +4,12 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "difflock/common/config.hpp"
 #include "difflock/common/output_dir.hpp"
+#include "difflock/driveline/analysis.hpp"
+#include "difflock/driveline/topology.hpp"
+#include "difflock/plant/truck_params.hpp"
+#include "difflock/sim/scenario.hpp"
 #include "difflock/study/grid.hpp"
 
 namespace difflock::study {
@@ -150,6 +155,38 @@ void write_study_outputs(const std::filesystem::path& out_dir, const StudyPlan& 
   for (const auto& p : plan.parts)
     study["parts"].push_back({{"dir", p.dir}, {"runs", p.count}});
   write_file_atomically(out_dir / "study.json", study.dump(2) + "\n");
+}
+
+// Fig. 2.10 data (the `difflock analyze coupling --format json` schema) with the k of each
+// study road marked: k = J_crank i_g^2 (N_IA N_IW)^2 / J_w for the scenario's gear.
+nlohmann::json coupling_data(const StudyDefinition& def) {
+  constexpr double kMin = 1e-2;
+  constexpr double kMax = 1e2;
+  constexpr int kPoints = 201;
+  const auto curves = driveline::coupling_curves(driveline::builtin_layout("6x4"),
+                                                 driveline::log_grid(kMin, kMax, kPoints));
+  nlohmann::json j;
+  for (const char* key : {"k", "open_ratio", "locked_beta_ratio", "locked_delta_ratio"}) {
+    j[key] = nlohmann::json::array();
+  }
+  for (const auto& c : curves) {
+    j["k"].push_back(c.k);
+    j["open_ratio"].push_back(c.open_ratio);
+    j["locked_beta_ratio"].push_back(c.locked_beta_ratio);
+    j["locked_delta_ratio"].push_back(c.locked_delta_ratio);
+  }
+  const plant::TruckParams truck;  // the built-in truck (configs/truck.toml)
+  j["markers"] = nlohmann::json::object();
+  for (const auto& road : def.roads) {
+    const ConfigDocument doc = sim::load_scenario(road.scenario);
+    const long long gear =
+        ConfigTable(doc).table("scenario").integer("gear", 9, 1, truck.gear_count());
+    const double ig = truck.gear_ratios[static_cast<std::size_t>(gear - 1)];
+    const double n = truck.ia_ratio * truck.iw_ratio;
+    j["markers"][road.name + " (gear " + std::to_string(gear) + ")"] =
+        truck.engine_inertia_kgm2 * ig * ig * n * n / truck.wheel_inertia_kgm2;
+  }
+  return j;
 }
 
 }  // namespace difflock::study

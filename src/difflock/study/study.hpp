@@ -85,4 +85,10 @@ void write_study_outputs(const std::filesystem::path& out_dir, const StudyPlan& 
                          const std::vector<nlohmann::json>& metrics, const nlohmann::json& coupling,
                          const nlohmann::json& manifest);
 
+/// Fig. 2.10 data in the `difflock analyze coupling --format json` schema (k, open_ratio,
+/// locked_beta_ratio, locked_delta_ratio; 201 log-spaced k from 0.01 to 100, derived by
+/// driveline/ from the 6x4 model) plus "markers": the k of each study road, k = J_crank
+/// i_g^2 (N_IA N_IW)^2 / J_w with the built-in truck and the scenario's gear.
+nlohmann::json coupling_data(const StudyDefinition& def = {});
+
 }  // namespace difflock::study
