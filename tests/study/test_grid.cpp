@@ -103,7 +103,7 @@ TEST(Grid, ThesisMpcAndSmc) {
   EXPECT_EQ(value_of(smc[0], "smc.q1"), "1");
   EXPECT_EQ(value_of(smc[0], "smc.q2"), "1000");
   EXPECT_EQ(value_of(smc[0], "smc.q3"), "1");
-  EXPECT_EQ(value_of(smc[0], "smc.phi"), "0.25");
+  EXPECT_EQ(value_of(smc[0], "smc.phi_radps"), "0.25");
   std::set<std::string> k2;
   for (const auto& t : smc)
     k2.insert(value_of(t, "smc.k2"));

@@ -57,8 +57,8 @@ TEST(StudyPlan, EveryPartOfIssue6) {
   EXPECT_EQ(part("sweeps/split_mu/lqr").count, 125U);
   EXPECT_EQ(part("sweeps/gravel/smc").count, 125U);
   for (const auto& [m, value] :
-       {std::pair{"zero", "zero"}, std::pair{"driver_hold", "driver-hold"},
-        std::pair{"free", "free"}, std::pair{"limit_only", "limit-only"}}) {
+       {std::pair{"zero", "zero"}, std::pair{"driver_hold", "driver_hold"},
+        std::pair{"free", "free"}, std::pair{"limit_only", "limit_only"}}) {
     const auto& p = part(std::string("engine_modes/gravel/") + m);
     EXPECT_EQ(p.count, 125U);
     EXPECT_TRUE(has(plan.specs[p.first].overrides, "engine.mode", value));

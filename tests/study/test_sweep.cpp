@@ -160,7 +160,7 @@ TEST(Sweep, RunsCsvColumnsAndValues) {
   const auto l = lines(ds::format_runs_csv(specs, r.metrics));
   ASSERT_EQ(l.size(), 126U);
   EXPECT_EQ(l[0],
-            "run,label,scenario,controller,smc.phi,smc.q1,smc.q2,smc.q3,smc.k1,smc.k2,smc.k3,"
+            "run,label,scenario,controller,smc.phi_radps,smc.q1,smc.q2,smc.q3,smc.k1,smc.k2,smc.k3,"
             "synchronized,failure,t_start_s,t_end_s,t_sync_s,v_loss_mps,jerk_rms_mps3,"
             "brake_impulse_Nms,engine_impulse_Nms,lock_times_s.ia,lock_times_s.iw_front,"
             "lock_times_s.iw_rear,shock_energy_J,peak_yaw_moment_Nm,peak_brake_torque_Nm,"

@@ -36,7 +36,7 @@ struct StudyRoad {
 
 struct EngineMode {
   std::string name;   ///< directory name: "zero", "driver_hold", "free", "limit_only"
-  std::string value;  ///< value of the engine-mode key: "zero", "driver-hold", ...
+  std::string value;  ///< value of the engine-mode key (control/ reads engine.mode)
 };
 
 struct StudyDefinition {
@@ -49,9 +49,9 @@ struct StudyDefinition {
   std::string engine_mode_controller = "smc";
   std::string engine_mode_key = "engine.mode";  ///< config key of the engine-torque mode
   std::vector<EngineMode> engine_modes{{"zero", "zero"},
-                                       {"driver_hold", "driver-hold"},
+                                       {"driver_hold", "driver_hold"},
                                        {"free", "free"},
-                                       {"limit_only", "limit-only"}};
+                                       {"limit_only", "limit_only"}};
   std::string estimator_road = "split_mu";  ///< thesis §5.1 uses the split-friction road
   std::string estimator_controller = "smc";
   std::string brake_grid = "brake_actuator";  ///< built-in grid (configs/grids/)
