@@ -214,6 +214,11 @@ def _plt():
     return plt
 
 
+def _legend(ax, **kw):
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
+
+
 def _save(fig, out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -239,6 +244,8 @@ def fig_coupling(study: Path, out: Path) -> list[str]:
     for name, kval in (data.get("markers") or {}).items():
         for a in ax:
             a.axvline(kval, color="grey", ls=":", lw=1)
+            a.annotate(name, (kval, 0.5), xycoords=("data", "axes fraction"), rotation=90,
+                       fontsize=7, color="grey", ha="right", va="center")
         notes.append(f"{name}: k = {kval:.3g}")
     for a in ax:
         a.set_xscale("log")
@@ -296,6 +303,16 @@ def _col(trace: dict, *names: str):
     return None
 
 
+def _find_col(trace: dict, prefix: str, words: tuple[str, ...], exclude: tuple[str, ...] = ()):
+    """First column starting with `prefix` whose name contains every word of `words` and
+    none of `exclude` (trace column names of the estimator and references are chosen by
+    the simulator's adapter; this keeps the report independent of the exact spelling)."""
+    for name in trace:
+        if name.startswith(prefix) and all(w in name for w in words) and not any(x in name for x in exclude):
+            return trace[name]
+    return None
+
+
 def _events(metrics: dict) -> list[float]:
     ev = []
     if isinstance(metrics.get("t_start_s"), (int, float)):
@@ -346,14 +363,19 @@ def fig_representative(study: Path, road: str, controller: str, out: Path) -> li
     if v is not None:
         ax[0].plot(t, [x / r for x in v], color="red", lw=1, label="0 % slip ($v/r$)")
     ref = _col(trace, "ref_omega_avg", "ref_avg", "ref_0")
+    if ref is None:
+        ref = _find_col(trace, "ref_", ("avg",), ("rate",))
     if ref is not None:
         ax[0].plot(t, ref, color="grey", ls="--", lw=1, label="reference")
     ax[0].set_ylabel("rad/s")
     ax[0].set_title("average wheel speed")
-    for a, series, title in ((ax[1], d_ia, r"IA: $\omega^\Delta_{12-34}$"),
-                             (ax[2], d_f, r"IW front: $\omega^\Delta_{12}$"),
-                             (ax[3], d_r, r"IW rear: $\omega^\Delta_{34}$")):
+    for a, series, title, key in ((ax[1], d_ia, r"IA: $\omega^\Delta_{12-34}$", "ia"),
+                                  (ax[2], d_f, r"IW front: $\omega^\Delta_{12}$", "iw_front"),
+                                  (ax[3], d_r, r"IW rear: $\omega^\Delta_{34}$", "iw_rear")):
         a.plot(t, series, color="k")
+        dref = _find_col(trace, "ref_", (key,), ("rate",) + (("iw",) if key == "ia" else ()))
+        if dref is not None:
+            a.plot(t, dref, color="grey", ls="--", lw=1)
         for s in (1, -1):
             a.axhline(s * lb, color="green", lw=0.8)
             a.axhline(s * ub, color="green", lw=0.8)
@@ -376,7 +398,7 @@ def fig_representative(study: Path, road: str, controller: str, out: Path) -> li
     if req is not None:
         shown = req if override is None else [q if o > 0.5 else math.nan for q, o in zip(req, override)]
         ax[5].plot(t, shown, color="tab:purple", ls="--", lw=1, label="controller request")
-    ax[5].legend(fontsize=7, loc="lower left")
+    _legend(ax[5], fontsize=7, loc="lower left")
     ax[5].set_ylabel("engine torque [N m]", color="tab:purple")
     if v is not None:
         ax5b.plot(t, [x * 3.6 for x in v], color="k", lw=1)
@@ -387,8 +409,8 @@ def fig_representative(study: Path, road: str, controller: str, out: Path) -> li
         for e in ev:
             a.axvline(e, color="grey", ls="--", lw=0.8)
         a.grid(True, alpha=0.3)
-    ax[0].legend(fontsize=8)
-    ax[4].legend(fontsize=8)
+    _legend(ax[0], fontsize=8)
+    _legend(ax[4], fontsize=8)
     if ev:
         lo = max(min(t), ev[0] - 1.0)
         hi = min(max(t), ev[-1] + 1.0) if metrics.get("synchronized") else max(t)
@@ -425,9 +447,18 @@ def fig_estimator(study: Path, out: Path) -> list[str]:
     if all(c is not None for c in est_wheel):
         est = _transformed(*est_wheel)
     else:
-        est = [_col(trace, f"est_F_{n}", f"est_F_tilde_{n}", f"est_Ft_{n}") for n in names]
+        est = [_col(trace, f"est_F_{n}", f"est_F_tilde_{n}", f"est_Ft_{n}", f"est_force_{n}",
+                    f"est_force_{n}_N", f"est_F_{n}_N") for n in names]
+        for i, n in enumerate(names):
+            if est[i] is None:
+                est[i] = (_find_col(trace, "est_", ("force", n), ("iw",) if n == "ia" else ())
+                          or _find_col(trace, "est_F", (n,), ("iw",) if n == "ia" else ()))
         if all(c is None for c in est):
-            raise MissingData("estimator trace has no est_F_* columns")
+            raise MissingData("estimator trace has no estimated tire-force columns (est_F_* / est_force_*)")
+        # The IA force is not estimated while the IA is locked (the state is dropped).
+        lock_ia = trace.get("lock_ia")
+        if est[1] is not None and lock_ia is not None:
+            est[1] = [math.nan if li > 0.5 else e for e, li in zip(est[1], lock_ia)]
     tr = _transformed(*true)
     plt = _plt()
     fig, ax = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
@@ -492,7 +523,7 @@ def fig_tradeoffs(study: Path, road: str, out: Path) -> list[str]:
     fig, ax = plt.subplots(2, 3, figsize=(14, 8))
     for a, (xk, yk) in zip(ax.ravel(), pairs):
         _scatter_panel(a, groups, xk, yk, COLORS, CONTROLLER_TITLES)
-    ax.ravel()[0].legend(fontsize=8, title="successful / all")
+    _legend(ax.ravel()[0], fontsize=8, title="successful / all")
     fig.suptitle(f"Controller trade-offs on the {ROAD_TITLES[road]} road (lines: lower-left fronts)")
     _save(fig, out)
     for c, rows in groups.items():
@@ -518,7 +549,7 @@ def fig_engine_modes(study: Path, out: Path) -> list[str]:
         _scatter_panel(ax[row, 0], groups, "t_sync_s", "v_loss_mps", COLORS, MODE_TITLES)
         _scatter_panel(ax[row, 1], groups, "brake_impulse_Nms", "engine_impulse_Nms", COLORS, MODE_TITLES)
         ax[row, 0].set_title(f"({'ab'[row]}) {ROAD_TITLES[road]}")
-        ax[row, 0].legend(fontsize=8)
+        _legend(ax[row, 0], fontsize=8)
     if drawn == 0:
         _plt().close(fig)
         raise MissingData("no engine-mode runs")

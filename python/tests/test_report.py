@@ -99,6 +99,27 @@ class ReportTest(unittest.TestCase):
             self.assertEqual(f.verdict, "does not hold")
             self.assertIn("= 1000 N m", f.measured)
 
+    def test_estimator_with_transformed_columns(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = write_synthetic_study(Path(d) / "s")
+            p = study / "estimator" / "trace.csv"
+            lines = p.read_text().splitlines()
+            h = lines[0].split(",")
+            idx = [h.index(f"est_F_{i}") for i in range(1, 5)]
+            keep = [i for i in range(len(h)) if i not in idx]
+            out = [",".join([h[i] for i in keep] + ["est_force_avg_N", "est_force_ia_N",
+                                                    "est_force_iw_front_N", "est_force_iw_rear_N", "lock_ia"])]
+            for k, line in enumerate(lines[1:]):
+                c = line.split(",")
+                f = [float(c[i]) for i in idx]
+                tr = [sum(f) / 4, (f[0] + f[1]) / 2 - (f[2] + f[3]) / 2, f[0] - f[1], f[2] - f[3]]
+                out.append(",".join([c[i] for i in keep] + [repr(x) for x in tr] + ["1" if k > 200 else "0"]))
+            p.write_text("\n".join(out) + "\n")
+            notes = rep.fig_estimator(study, Path(d) / "est.png")
+            self.assertEqual(len(notes), 4, notes)
+            self.assertTrue((Path(d) / "est.png").stat().st_size > 5000)
+            self.assertIn("over 201 samples", notes[1])  # IA estimate dropped once locked
+
     def test_tradeoff_detected(self):
         with tempfile.TemporaryDirectory() as d:
             study = write_synthetic_study(Path(d) / "s")
