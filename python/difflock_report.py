@@ -366,6 +366,8 @@ def fig_representative(study: Path, road: str, controller: str, out: Path) -> li
     if ref is None:
         ref = _find_col(trace, "ref_", ("avg",), ("rate",))
     if ref is not None:
+        # The ECU reports 0 where it controls nothing (before activation, after the locks).
+        ref = [math.nan if x == 0.0 else x for x in ref]
         ax[0].plot(t, ref, color="grey", ls="--", lw=1, label="reference")
     ax[0].set_ylabel("rad/s")
     ax[0].set_title("average wheel speed")
