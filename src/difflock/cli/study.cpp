@@ -1,0 +1,84 @@
+// `difflock study [--out DIR] [--jobs N]`: the whole thesis study with built-in defaults
+// (issue 6), then the report. Layout of DIR: src/difflock/study/study.hpp and the header
+// of python/difflock_report.py.
+//
+// Ctrl-C: the runs in flight finish, nothing is written, a previous DIR stays as it was.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "difflock/cli/commands.hpp"
+#include "difflock/cli/report_runner.hpp"
+#include "difflock/cli/sweep_support.hpp"
+#include "difflock/common/output_dir.hpp"
+#include "difflock/study/sim_run.hpp"
+#include "difflock/study/study.hpp"
+#include "difflock/study/thread_pool.hpp"
+
+namespace difflock::cli {
+namespace {
+
+struct StudyOptions {
+  std::string out = "difflock-study";
+  unsigned jobs = 0;
+  bool report = true;
+};
+
+constexpr int kExitInterrupted = 130;
+
+int run_study(const StudyOptions& o) {
+  StagedOutputDir out(o.out);
+  const study::StudyDefinition def;
+  const study::StudyPlan plan = study::make_study_plan(out.staging(), def);
+  const auto run = study::simulator_run_function();
+
+  InterruptGuard interrupt;
+  study::SweepOptions opt;
+  opt.jobs = study::resolve_jobs(o.jobs);
+  opt.cancel = &interrupt.flag();
+  opt.progress = progress_printer("study");
+  const auto r = study::run_sweep(plan.specs, run, opt);
+  if (r.cancelled) {
+    std::cerr << "\ndifflock study: interrupted after " << r.completed << " of "
+              << plan.specs.size() << " runs; nothing written, " << out.target().string()
+              << " left as it was\n";
+    return kExitInterrupted;
+  }
+  const double runs_per_s = r.wall_s > 0 ? static_cast<double>(plan.specs.size()) / r.wall_s : 0.0;
+  nlohmann::json manifest{{"difflock_version", DIFFLOCK_VERSION},
+                          {"jobs", opt.jobs},
+                          {"simulation_wall_s", r.wall_s},
+                          {"runs_per_s", runs_per_s}};
+  study::write_study_outputs(out.staging(), plan, r.metrics, study::coupling_data(def), manifest);
+  out.commit();
+  std::size_t ok = 0;
+  for (const auto& m : r.metrics)
+    ok += (m.value("synchronized", false) ? 1U : 0U);
+  std::printf(
+      "difflock study: %zu runs (%zu synchronized) simulated in %.2f s wall on %u threads "
+      "(%.0f runs/s); wrote %s\n",
+      plan.specs.size(), ok, r.wall_s, opt.jobs, runs_per_s, out.target().string().c_str());
+  std::fflush(stdout);
+  if (!o.report) return kExitOk;
+  return run_report(out.target());
+}
+
+}  // namespace
+
+void add_study(CLI::App& app, Action& action) {
+  auto o = std::make_shared<StudyOptions>();
+  auto* cmd = app.add_subcommand(
+      "study",
+      "Run the whole thesis study (sweeps, engine modes, representative runs, estimator, "
+      "coupling, brake-actuator map) and write the report");
+  cmd->add_option("--out", o->out, "study directory")->capture_default_str();
+  cmd->add_option("--jobs,-j", o->jobs, "worker threads (default: all cores)");
+  cmd->add_flag("!--no-report", o->report, "skip the figures and report.html");
+  cmd->callback([o, &action] { action = [o] { return run_study(*o); }; });
+}
+
+}  // namespace difflock::cli
