@@ -14,10 +14,13 @@
 //    far beyond what 10 ms sampling plus ~50 ms of brake dead time and lag allow. The grid
 //    and the fixed integral weights are therefore scaled by 10⁻² (10²..10⁶, q4 = 10²,
 //    q5 = 10⁵, q6 = 10²): mid-grid q = 10⁴ is ~3 rad/s with a well damped integral pair.
-//  - MPC (one step, discrete): the per-step contraction of a difference error is
-//    Ts²q‖b‖²/(1 + Ts²q‖b‖²), i.e. ≈ Ts·q·‖b‖² rad/s for small q; the thesis grid 10⁴..10⁸
-//    spans 0.08..89 rad/s (10⁸ ≈ dead-beat) and mid-grid 10⁶ gives ~7 rad/s, so the MPC
-//    keeps the thesis grid unscaled.
+//  - MPC (one step, discrete): R weighs the absolute torque, so holding a torque u_hold
+//    against the tire forces costs a standing error e ≈ −u_hold/(q·Ts·b) (e.g. 2 kN m of
+//    brake on a difference: 10 rad/s at q = 10⁶, 0.1 rad/s at 10⁸); the per-step
+//    contraction of an error is Ts²q‖b‖²/(1 + Ts²q‖b‖²), near dead-beat from q ≈ 10⁸ on.
+//    The thesis grid 10⁴..10⁸ therefore leaves this truck with offsets of many rad/s (the
+//    truck stalls at mid-grid in a development check); the grid is scaled by 10³
+//    (10⁷..10¹¹), mid-grid q = 10⁹.
 //  - SMC: inside the boundary layer the reaching law (3.75) is a proportional law with
 //    bandwidth k/φ. With the thesis's φ = 0.25 rad/s the k grid 5..50 rad/s² would mean
 //    20..200 rad/s (unstable at Ts = 10 ms with the brake lag); φ is rescaled to 2.5 rad/s
@@ -75,7 +78,7 @@ struct LqrTuning {
 };
 
 struct MpcTuning {
-  std::array<double, 3> q{1e6, 1e6, 1e6};  ///< q1 avg, q2 primary, q3 secondary
+  std::array<double, 3> q{1e9, 1e9, 1e9};  ///< q1 avg, q2 primary, q3 secondary
   std::array<double, 5> r{1.0, 1.0, 1.0, 1.0, 1.0};
 };
 
