@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "difflock/control/diagnostics.hpp"
 #include "difflock/control/ecu.hpp"
 #include "difflock/test/alloc_counter.hpp"
 
@@ -186,4 +187,16 @@ TEST(Ecu, BadDesignThrows) {
   d = design_for(ControllerKind::mpc);
   d.Ts_s = 0.0;
   EXPECT_ANY_THROW(Ecu{d});
+}
+
+TEST(Ecu, DiagnosticsFlattenInNameOrder) {
+  Ecu ecu(design_for(ControllerKind::smc));
+  EcuOutput out;
+  ecu.tick(spin_input(0.0), out);
+  std::array<double, kDiagnosticNames.size()> v{};
+  write_diagnostics(ecu.diagnostics(), v);
+  EXPECT_EQ(kDiagnosticNames[8], "est_v");
+  EXPECT_EQ(v[8], ecu.diagnostics().est_speed_mps);
+  EXPECT_EQ(v[10], 0.85);  // ref_omega_ia, keep-sign of a positive ia difference
+  EXPECT_EQ(v[13], static_cast<double>(ecu.diagnostics().controller_status));
 }
