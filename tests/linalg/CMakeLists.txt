@@ -1,3 +1,4 @@
+difflock_add_test(NAME test_box_qp SOURCES test_box_qp.cpp LIBS difflock::linalg)
 difflock_add_test(NAME test_box_qp_alloc SOURCES test_box_qp_alloc.cpp
                   LIBS difflock::linalg difflock::test_support)
 # Reference data: scipy's solve_continuous_are, written by gen_care_reference.py (committed).
