@@ -70,40 +70,40 @@ TEST(Grid, ThesisLqrIsTable42) {
   ASSERT_EQ(tunings.size(), 125U);
   std::set<std::string> distinct;
   for (const auto& t : tunings) {
-    EXPECT_EQ(value_of(t, "lqr.q4"), "10000");
-    EXPECT_EQ(value_of(t, "lqr.q5"), "1e+07");
-    EXPECT_EQ(value_of(t, "lqr.q6"), "10000");
+    EXPECT_EQ(value_of(t, "lqr.q4"), "100");
+    EXPECT_EQ(value_of(t, "lqr.q5"), "1e+05");
+    EXPECT_EQ(value_of(t, "lqr.q6"), "100");
     std::string id;
     for (const char* k : {"lqr.q1", "lqr.q2", "lqr.q3"}) {
       const double v = std::strtod(value_of(t, k).c_str(), nullptr);
       const double e = std::log10(v);
-      EXPECT_EQ(e, std::round(e)) << k << "=" << v;  // a decade 1e4..1e8
-      EXPECT_GE(v, 1e4);
-      EXPECT_LE(v, 1e8);
+      EXPECT_EQ(e, std::round(e)) << k << "=" << v;  // a decade 1e2..1e6 (rescaled grid)
+      EXPECT_GE(v, 1e2);
+      EXPECT_LE(v, 1e6);
       id += value_of(t, k) + ",";
     }
     distinct.insert(id);
   }
   EXPECT_EQ(distinct.size(), 125U);
   // Product order: first axis slowest, last fastest.
-  EXPECT_EQ(value_of(tunings[0], "lqr.q1"), "10000");
-  EXPECT_EQ(value_of(tunings[1], "lqr.q3"), "1e+05");
-  EXPECT_EQ(value_of(tunings[1], "lqr.q1"), "10000");
-  EXPECT_EQ(value_of(tunings[25], "lqr.q1"), "1e+05");
-  EXPECT_EQ(value_of(tunings[124], "lqr.q2"), "1e+08");
+  EXPECT_EQ(value_of(tunings[0], "lqr.q1"), "100");
+  EXPECT_EQ(value_of(tunings[1], "lqr.q3"), "1000");
+  EXPECT_EQ(value_of(tunings[1], "lqr.q1"), "100");
+  EXPECT_EQ(value_of(tunings[25], "lqr.q1"), "1000");
+  EXPECT_EQ(value_of(tunings[124], "lqr.q2"), "1e+06");
 }
 
 TEST(Grid, ThesisMpcAndSmc) {
   const auto mpc = ds::expand_grid(ds::resolve_grid("thesis", "mpc"));
   ASSERT_EQ(mpc.size(), 125U);
   EXPECT_EQ(mpc[62].size(), 3U);  // no fixed entries beyond the controller defaults
-  EXPECT_EQ(value_of(mpc[62], "mpc.q2"), "1e+06");  // the centre of the grid
+  EXPECT_EQ(value_of(mpc[62], "mpc.q2"), "1e+09");  // the centre of the grid
   const auto smc = ds::expand_grid(ds::resolve_grid("thesis", "smc"));
   ASSERT_EQ(smc.size(), 125U);
   EXPECT_EQ(value_of(smc[0], "smc.q1"), "1");
   EXPECT_EQ(value_of(smc[0], "smc.q2"), "1000");
   EXPECT_EQ(value_of(smc[0], "smc.q3"), "1");
-  EXPECT_EQ(value_of(smc[0], "smc.phi_radps"), "0.25");
+  EXPECT_EQ(value_of(smc[0], "smc.phi_radps"), "2.5");
   std::set<std::string> k2;
   for (const auto& t : smc)
     k2.insert(value_of(t, "smc.k2"));
