@@ -24,7 +24,16 @@ class DelayLagActuator {
   void reset(double value) noexcept;
   /// One plant step: pushes `request` (clipped to [lo, hi]) into the delay line and moves
   /// the output toward the delayed value. Returns the new output.
-  double step(double request) noexcept;
+  double step(double request) noexcept {
+    // Ring buffer of delay_+1 slots: the value written now is read delay_ steps later.
+    buf_[static_cast<std::size_t>(head_)] = std::clamp(request, lo_, hi_);
+    if (++head_ > delay_) head_ = 0;
+    const double delayed = buf_[static_cast<std::size_t>(head_)];
+    double change = alpha_ * (delayed - y_);
+    if (max_change_ > 0.0) change = std::clamp(change, -max_change_, max_change_);
+    y_ = std::clamp(y_ + change, lo_, hi_);
+    return y_;
+  }
   double output() const noexcept { return y_; }
   int delay_steps() const noexcept { return delay_; }
 

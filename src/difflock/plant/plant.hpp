@@ -172,11 +172,24 @@ class Plant {
     ShaftMatrix S;  ///< null-space basis
     ShaftMatrix A;  ///< S (S^T M S)^-1 S^T: shaft accelerations per shaft torque
     ShaftMatrix P;  ///< A M: M-orthogonal projection onto the null space (impact)
+    /// h times the columns of A the step needs, contiguous: column 0 = shaft 0 (engine
+    /// torque), column 1 + i = wheel i's shaft; entry (c, s) at c * kMaxShafts + s.
+    std::array<double, (kMaxWheels + 1) * kMaxShafts> hA{};
   };
+  /// The step for NS shafts, NW wheels, ND differentials known at compile time (the 6x4
+  /// path, loops unrolled) or, with zeros, read from the layout (any tree).
+  template <int NS, int NW, int ND>
+  PlantStatus step_n(const PlantInput& in) noexcept;
+  template <int NS, int NW, int ND>
+  void update_outputs_n() noexcept;
+  template <int NS>
+  double kinetic_energy_n() const noexcept;
   void apply_locks(LockMask new_locks, double* loss_per_diff) noexcept;
   void update_loads() noexcept;
   void update_outputs() noexcept;
   double kinetic_energy() const noexcept;
+  /// Full-load torque at the transmission output for a transmission-output speed.
+  double engine_limit_Nm(double omega_out_radps) const noexcept;
 
   TruckParams truck_;
   Road road_;
@@ -208,6 +221,19 @@ class Plant {
   ClutchEventLog log_;
   PlantOutputs out_;
   long long steps_ = 0;
+  bool fixed_6x4_ = false;  ///< 7 shafts, 4 wheels, 3 differentials: the unrolled step
+  // Step constants precomputed at construction (fewer divisions in the step).
+  double inv_h_ = 1.0;
+  double h_per_m_ = 0.0;               ///< h / m
+  double grade_force_N_ = 0.0;         ///< m g sin(alpha), 0 when grade_on is false
+  double rolling_force_N_ = 0.0;       ///< m g cos(alpha), 0 when rolling resistance is off
+  double aero_coeff_ = 0.0;            ///< rho CdA / 2, 0 when aero is off
+  double crr_per_loose_ = 0.0;         ///< (c_gravel - c_paved) / n_wheels
+  double inv_brake_zero_speed_ = 0.0;  ///< 1 / brake_zero_speed_radps
+  double rpm_per_radps_out_ = 0.0;     ///< engine rpm per transmission-output rad/s
+  /// Full-load curve at the transmission output: breakpoints (rpm), values and slopes
+  /// (N m per rpm), already times i_g and the gearbox efficiency.
+  std::vector<double> curve_rpm_, curve_Nm_, curve_slope_;
 };
 
 }  // namespace difflock::plant
