@@ -33,6 +33,9 @@ constexpr double kRollingZeroSpeed_mps = 0.1;
 /// Null-space threshold for the constraint matrices (entries are gear ratios of order 1).
 constexpr double kKernelThreshold = 1e-10;
 constexpr double kEngineRequestCeiling_Nm = 1e9;
+/// Brake stick solve: sweeps and relative torque tolerance of the projected Gauss-Seidel.
+constexpr int kBrakeMaxSweeps = 200;
+constexpr double kBrakeTolerance = 1e-13;
 }  // namespace
 
 LockMask to_mask(const driveline::LockSet& locks) noexcept {
@@ -139,7 +142,7 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
   aero_coeff_ = cfg.aero_on ? 0.5 * truck.air_density_kgpm3 * truck.drag_area_m2 : 0.0;
   crr_per_loose_ =
       (truck.rolling_resistance_gravel - truck.rolling_resistance_paved) / std::max(nw_, 1);
-  inv_brake_zero_speed_ = 1.0 / truck.brake_zero_speed_radps;
+  inv_sigma_ = 1.0 / truck.relaxation_length_m;
   rpm_per_radps_out_ = i_g_ * 60.0 / kTwoPi;
   {
     const double scale = i_g_ * truck.gearbox_efficiency;
@@ -281,7 +284,9 @@ void Plant::init_steady_state(double v_mps) {
     const Surface s{tps[k].B, tps[k].C, tps[k].E, tps[k].mu, tps[k].loose};
     const double frac = std::fabs(F) / cap;
     const double kappa = std::copysign(slip_for_force_fraction(s, frac), F);
-    omega_[wshaft_[k]] = (v_ + kappa * std::max(std::fabs(v_), truck_.slip_min_speed_mps)) / r;
+    omega_[wshaft_[k]] = (v_ + kappa * std::fabs(v_)) / r;  // steady transient slip
+    kappa_t_[k] = kappa;
+    brake_prev_Nm_[k] = 0.0;
     F_[k] = F;
   }
   for (int k = nd_ - 1; k >= 0; --k) {  // children before parents
@@ -350,6 +355,57 @@ void Plant::force_locks(LockMask locks) noexcept {
   out_.engine_limit_Nm = limit;
 }
 
+template <int NW>
+void Plant::brake_torques(const LockSet& set, const double* Tb, const double* w_free,
+                          double* T) noexcept {
+  // Coulomb brakes with stick, implicit in the wheel speeds at the end of the step:
+  // w+_i = w_free_i + sum_j G_ij T_j with G = h A restricted to the wheel shafts (symmetric
+  // positive semidefinite), |T_i| <= Tb_i, T_i = -Tb_i sign(w+_i) while the wheel turns and
+  // w+_i = 0 while it sticks. A braked wheel therefore stops exactly and is held (on a
+  // grade too) as long as the brake can hold it; it never reverses.
+  const int nw = NW > 0 ? NW : nw_;
+  const double* hA = set.hA.data();
+  auto G = [&](int i, int j) {
+    return hA[(j + 1) * kMaxShafts + wshaft_[static_cast<std::size_t>(i)]];
+  };
+  // Sliding guess: full torque against the free rotation. It is the solution when no
+  // braked wheel reaches or crosses zero with it (the usual case while rolling).
+  bool sliding = true;
+  for (int i = 0; i < nw; ++i) {
+    const double wf = w_free[wshaft_[static_cast<std::size_t>(i)]];
+    T[i] = wf > 0.0 ? -Tb[i] : (wf < 0.0 ? Tb[i] : 0.0);
+  }
+  for (int i = 0; i < nw && sliding; ++i) {
+    if (!(Tb[i] > 0.0)) continue;
+    const double wf = w_free[wshaft_[static_cast<std::size_t>(i)]];
+    double wp = wf;
+    for (int j = 0; j < nw; ++j)
+      wp += G(i, j) * T[j];
+    sliding = wp * wf > 0.0;
+  }
+  if (sliding) return;
+  // Sticking or stopping: projected Gauss-Seidel on the box-constrained problem (coordinate
+  // descent of a convex quadratic), warm-started from the previous step's torques.
+  double tmax = 0.0;
+  for (int i = 0; i < nw; ++i) {
+    T[i] = std::clamp(brake_prev_Nm_[static_cast<std::size_t>(i)], -Tb[i], Tb[i]);
+    tmax = std::max(tmax, Tb[i]);
+  }
+  for (int sweep = 0; sweep < kBrakeMaxSweeps; ++sweep) {
+    double change = 0.0;
+    for (int i = 0; i < nw; ++i) {
+      if (!(Tb[i] > 0.0)) continue;
+      double wp = w_free[wshaft_[static_cast<std::size_t>(i)]];
+      for (int j = 0; j < nw; ++j)
+        wp += G(i, j) * T[j];
+      const double t = std::clamp(T[i] - wp / G(i, i), -Tb[i], Tb[i]);
+      change = std::max(change, std::fabs(t - T[i]));
+      T[i] = t;
+    }
+    if (change <= kBrakeTolerance * tmax) break;
+  }
+}
+
 PlantStatus Plant::step(const PlantInput& in) noexcept {
   return fixed_6x4_ ? step_n<7, 4, 3>(in) : step_n<0, 0, 0>(in);
 }
@@ -385,36 +441,47 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   const double lagged = 0.5 * (engine_before + engine_.step(std::max(in.engine_request_Nm, 0.0)));
   const double Te = std::min(lagged, limit) - truck_.engine_drag_torque_Nm * i_g_;
   double* w = omega_.data();
-  double Tb_applied[kMaxWheels];
+  double Tb[kMaxWheels];  // brake capacity of the step (>= 0)
+  bool any_brake = false;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const double brake_before = brakes_[k].output();
-    const double Tb = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
-    // Coulomb brake friction, regularized: full torque against the rotation above
-    // brake_zero_speed, fading linearly to zero at standstill, so it can never reverse a
-    // wheel (the stiffness T/(J w0) is kept well inside the explicit step's stability).
-    Tb_applied[k] = -Tb * std::clamp(w[wshaft_[k]] * inv_brake_zero_speed_, -1.0, 1.0);
-    out_.T_brake_Nm[k] = std::fabs(Tb_applied[k]);
+    Tb[k] = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
+    any_brake = any_brake || Tb[k] > 0.0;
   }
 
   // Shaft torques and the driveline step.
   const LockSet& set = sets_[locks_];
   // Only the transmission output and the wheel shafts carry external torque, so the
   // update is a sum of 1 + n_wheels columns of h A (no general matrix-vector product).
+  // First the engine and tire torques (the "free" speeds), then the brakes.
   double w_old[kMaxShafts];
   for (int s = 0; s < ns; ++s)
     w_old[s] = w[s];
-  {
-    const double* hA = set.hA.data();
+  const double* hA = set.hA.data();
+  for (int s = 0; s < ns; ++s)
+    w[s] += Te * hA[s];
+  for (int i = 0; i < nw; ++i) {
+    const double c = -F_[static_cast<std::size_t>(i)] * r;
+    const double* a = hA + (i + 1) * kMaxShafts;
     for (int s = 0; s < ns; ++s)
-      w[s] += Te * hA[s];
+      w[s] += c * a[s];
+  }
+  double Tb_applied[kMaxWheels] = {};
+  if (any_brake) {
+    brake_torques<NW>(set, Tb, w, Tb_applied);
     for (int i = 0; i < nw; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      const double c = Tb_applied[k] - F_[k] * r;
+      const double c = Tb_applied[i];
+      if (c == 0.0) continue;
       const double* a = hA + (i + 1) * kMaxShafts;
       for (int s = 0; s < ns; ++s)
         w[s] += c * a[s];
     }
+  }
+  for (int i = 0; i < nw; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    brake_prev_Nm_[k] = Tb_applied[k];
+    out_.T_brake_Nm[k] = std::fabs(Tb_applied[k]);
   }
   if (++steps_ % kProjectEvery == 0) {
     const double scale = std::max(omega_.cwiseAbs().maxCoeff(), 1.0);
@@ -450,18 +517,18 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   out_.work_tire_J += h * wt;
   out_.work_resistance_J += -h * R * v_mean;
 
-  // Tires: loads with the previous step's acceleration, then the relaxation lag toward the
-  // Magic Formula force at the new slip (exact exponential for a held target; one
-  // exp per step, the time constant sigma / max(|v|, v_min) is the same for every tire).
+  // Tires: loads with the previous step's acceleration, then the transient slip (tire
+  // deflection / sigma) advanced with the slip velocity at the new speeds, exactly for a
+  // held slip velocity: sigma dk'/dt = (r w - v) - |v| k'. Force = Magic Formula at k' plus
+  // the low-speed damping (see tire.hpp).
   const double drive = a_ + truck_.gravity_mps2 * sin_a_;
-  const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
-  const double inv_vabs = 1.0 / vabs;
-  // Relaxation time constant sigma / max(|v|, v_min). The floor v_min keeps the lag in
-  // front of the (then very stiff, damper-like) regularized slip at standstill; without
-  // it the wheel/tire mode is unstable for the explicit step (h * Ck r^2 / (J v) >> 2).
-  // Known limitation: after a full stop the lagged force (tau = 1.2 s) rocks the truck.
-  const double rate = vabs / truck_.relaxation_length_m;
-  const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
+  const double vabs = std::fabs(v_);
+  const double lam_h = h * vabs * inv_sigma_;
+  const double em1 = std::expm1(-lam_h);
+  const double decay = 1.0 + em1;
+  const double gain = vabs > 0.0 ? -em1 / vabs : h * inv_sigma_;  // (1 - e^-lam h) / |v|
+  const double fade = low_speed_fade(vabs, truck_.slip_min_speed_mps);
+  const double inv_v_low = 1.0 / truck_.slip_min_speed_mps;
   int loose = 0;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
@@ -471,10 +538,25 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
         road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
     loose += tp.loose ? 1 : 0;
     const double wk = w[wshaft_[k]];
-    const double kappa = (r * wk - v_) * inv_vabs;
-    const double Fss = tp.mu * Fz_[k] * magic_formula_shape(tp.B, tp.C, tp.E, kappa);
-    F_[k] += blend * (Fss - F_[k]);
-    out_.slip[k] = kappa;
+    const double vs = r * wk - v_;
+    double kt = kappa_t_[k] * decay + vs * gain;
+    // Deflection limit at low speed: the deflection u = sigma k' of a tire that slides at
+    // standstill is the one at which its linearized spring (B C mu Fz / sigma) carries the
+    // full friction mu Fz, so |k'| <= 1 / (B C); without the limit a skid stop would end with
+    // u = sigma (60 cm) of wound-up deflection and a wheel spinning at standstill would wind
+    // it up without bound (the decay |v| k' vanishes there). Above v_low the limit
+    // |vs| / v_low exceeds the steady slip |vs| / |v| and never acts.
+    const double cap = std::max(1.0 / (tp.B * tp.C), std::fabs(vs) * inv_v_low);
+    kt = std::clamp(kt, -cap, cap);
+    kappa_t_[k] = kt;
+    double ke = kt;
+    if (fade > 0.0)
+      ke +=
+          fade *
+          low_speed_damping_s(tp.B, tp.C, tp.mu, truck_.relaxation_length_m, truck_.gravity_mps2) *
+          vs;
+    F_[k] = tp.mu * Fz_[k] * magic_formula_shape(tp.B, tp.C, tp.E, ke);
+    out_.slip[k] = kt;
     out_.mu[k] = tp.mu;
     out_.omega_radps[k] = wk;
     out_.F_N[k] = F_[k];
