@@ -16,6 +16,8 @@ void DelayLagActuator::reset(double value) noexcept {
   buf_.fill(v);
   head_ = 0;
   y_ = v;
+  zeros_ = v == 0.0 ? delay_ + 1 : 0;
+  idle_ = v == 0.0 && lo_ <= 0.0 && hi_ >= 0.0;
 }
 
 }  // namespace difflock::plant

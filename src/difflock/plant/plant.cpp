@@ -216,7 +216,13 @@ double Plant::engine_limit_Nm(double omega_out_radps) const noexcept {
   const double rpm = omega_out_radps * rpm_per_radps_out_;
   const std::size_t n = curve_rpm_.size();
   if (n == 0 || rpm < curve_rpm_.front() || rpm > curve_rpm_.back()) return 0.0;
-  for (std::size_t i = 1; i < n; ++i) {
+  // Segment of the last call first (the speed moves little per step).
+  std::size_t i = curve_seg_;
+  if (i >= 1 && i < n && rpm <= curve_rpm_[i] && rpm >= curve_rpm_[i - 1]) {
+    return curve_Nm_[i - 1] + (rpm - curve_rpm_[i - 1]) * curve_slope_[i - 1];
+  }
+  for (i = 1; i < n; ++i) {
+    curve_seg_ = i;
     if (rpm <= curve_rpm_[i])
       return curve_Nm_[i - 1] + (rpm - curve_rpm_[i - 1]) * curve_slope_[i - 1];
   }
@@ -546,8 +552,11 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
     // u = sigma (60 cm) of wound-up deflection and a wheel spinning at standstill would wind
     // it up without bound (the decay |v| k' vanishes there). Above v_low the limit
     // |vs| / v_low exceeds the steady slip |vs| / |v| and never acts.
-    const double cap = std::max(1.0 / (tp.B * tp.C), std::fabs(vs) * inv_v_low);
-    kt = std::clamp(kt, -cap, cap);
+    // (Same as clamping to max(1 / (B C), |vs| / v_low), the division only when it acts.)
+    const double lim = std::fabs(vs) * inv_v_low;
+    if (std::fabs(kt) > lim && std::fabs(kt) * tp.B * tp.C > 1.0) {
+      kt = std::copysign(std::max(lim, 1.0 / (tp.B * tp.C)), kt);
+    }
     kappa_t_[k] = kt;
     double ke = kt;
     if (fade > 0.0)

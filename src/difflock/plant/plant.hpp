@@ -246,6 +246,7 @@ class Plant {
   /// Full-load curve at the transmission output: breakpoints (rpm), values and slopes
   /// (N m per rpm), already times i_g and the gearbox efficiency.
   std::vector<double> curve_rpm_, curve_Nm_, curve_slope_;
+  mutable std::size_t curve_seg_ = 1;  ///< segment of the last lookup (search start)
 };
 
 }  // namespace difflock::plant
