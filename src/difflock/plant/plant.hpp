@@ -30,8 +30,8 @@
 // avoids an algebraic loop between load transfer and tire forces). Actuator torques enter
 // a step as the mean of the actuator outputs at its two ends. Default h = 1 ms, chosen by
 // the step-halving study in tests/plant/test_scenarios.cpp: halving h changes v and every
-// wheel speed at t = 10 s (open-loop, PI driver) by 2.1e-4 (split-mu) and 1.2e-4 (gravel)
-// relative; h = 2 ms gives 4.1e-4 / 5.7e-4.
+// wheel speed at t = 10 s (open-loop, PI driver) by 2.0e-4 (split-mu) and 6.5e-4 (gravel)
+// relative; h = 2 ms gives 4.2e-4 / 1.5e-3 (gravel: spinning wheels on a random mu(d)).
 //
 // Locks follow the requests: a clutch closes after its engagement window (dog_clutch.hpp)
 // and opens as soon as its request bit is dropped. force_locks() closes locks at once (by
