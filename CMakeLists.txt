@@ -17,6 +17,7 @@ set(DIFFLOCK_SANITIZE "" CACHE STRING
     "Comma-separated -fsanitize= list for the whole build, e.g. address,undefined")
 option(DIFFLOCK_CHECK_INVARIANTS
        "Check run-time invariants on every tick even when NDEBUG is set" OFF)
+option(DIFFLOCK_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
@@ -27,6 +28,13 @@ if(DIFFLOCK_SANITIZE)
   add_compile_options(-fsanitize=${DIFFLOCK_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${DIFFLOCK_SANITIZE})
+endif()
+if(DIFFLOCK_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DIFFLOCK_BUILD_FUZZERS needs clang (libFuzzer); use scripts/fuzz.sh")
+  endif()
+  # Coverage instrumentation for every library; the fuzz executables link the driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 if(DIFFLOCK_CHECK_INVARIANTS)
   add_compile_definitions(DIFFLOCK_CHECK_INVARIANTS=1)
@@ -63,6 +71,9 @@ if(DIFFLOCK_BUILD_TESTS)
 endif()
 if(DIFFLOCK_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(DIFFLOCK_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 include(CMakePackageConfigHelpers)

@@ -13,6 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-matplotlib
   clang-format
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()
@@ -26,6 +27,9 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+
+# SETUP_PACKAGES_ONLY=1: install the packages and stop (used by sanitize.sh, fuzz.sh).
+[ "${SETUP_PACKAGES_ONLY:-0}" = 1 ] && exit 0
 
 build_dir=${BUILD_DIR:-build}
 build_type=${BUILD_TYPE:-Release}

@@ -1,6 +1,14 @@
-// Replaces glibc's allocation entry points in the test executable with counting wrappers.
-// See difflock/test/alloc_counter.hpp. The wrappers forward to glibc's internal-but-exported
-// __libc_* functions, so no dlsym bootstrapping (which itself allocates) is needed.
+// Counts heap allocations in the test executable. See difflock/test/alloc_counter.hpp.
+//
+// Two mechanisms, chosen at compile time:
+// - Plain builds replace glibc's allocation entry points with counting wrappers that forward
+//   to glibc's internal-but-exported __libc_* functions, so no dlsym bootstrapping (which
+//   itself allocates) is needed.
+// - AddressSanitizer builds cannot do that: ASan owns malloc/free itself (its interceptors
+//   would be shadowed, losing every heap check, or the link would clash). There the
+//   sanitizer runtime's own allocation hooks (__sanitizer_install_malloc_and_free_hooks)
+//   count the same events: every malloc/calloc/realloc/memalign/aligned_alloc/
+//   posix_memalign/valloc and every operator new reaches ASan's allocator, which calls them.
 
 #include "difflock/test/alloc_counter.hpp"
 
@@ -10,6 +18,17 @@
 #include <cstdio>
 #include <cstdlib>
 
+#if defined(__SANITIZE_ADDRESS__)
+#define DIFFLOCK_ALLOC_COUNTER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DIFFLOCK_ALLOC_COUNTER_ASAN 1
+#endif
+#endif
+
+#if defined(DIFFLOCK_ALLOC_COUNTER_ASAN)
+#include <sanitizer/allocator_interface.h>
+#else
 extern "C" {
 void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t count, std::size_t size);
@@ -18,6 +37,7 @@ void __libc_free(void* ptr);
 void* __libc_memalign(std::size_t alignment, std::size_t size);
 void* __libc_valloc(std::size_t size);
 }
+#endif
 
 namespace {
 std::atomic<std::int64_t> g_allocations{0};
@@ -31,6 +51,17 @@ inline void note_free(const void* p) noexcept {
 }
 }  // namespace
 
+#if defined(DIFFLOCK_ALLOC_COUNTER_ASAN)
+namespace {
+void asan_malloc_hook(const volatile void* /*ptr*/, std::size_t /*size*/) { note_allocation(); }
+void asan_free_hook(const volatile void* ptr) {
+  note_free(const_cast<const void*>(ptr));
+}
+// Installed during static initialization, before main() and so before any test measures.
+[[maybe_unused]] const int g_hooks_installed =
+    __sanitizer_install_malloc_and_free_hooks(asan_malloc_hook, asan_free_hook);
+}  // namespace
+#else
 // The exception specifications match glibc's declarations (__THROW is noexcept in C++).
 extern "C" {
 void* malloc(std::size_t size) noexcept {
@@ -71,6 +102,8 @@ void* valloc(std::size_t size) noexcept {
   return __libc_valloc(size);
 }
 }
+
+#endif  // DIFFLOCK_ALLOC_COUNTER_ASAN
 
 namespace difflock::test {
 

@@ -17,10 +17,14 @@
 // counted too, as is anything in shared libraries (LAPACK, libstdc++). The counters are
 // atomic and count every thread; keep other threads quiet while measuring.
 //
-// Limitations: glibc only (the project's platform); do not combine with a sanitizer that
-// replaces malloc itself (ASan, TSan). allocation_counting_active() tells whether the
-// wrappers really took effect in this executable (the self-test asserts it), so a test can
-// guard against a silently non-counting build with ASSERT_TRUE(allocation_counting_active()).
+// Under AddressSanitizer (scripts/sanitize.sh) ASan owns malloc, so the wrappers are not
+// compiled; the counter then uses the sanitizer runtime's allocation hooks
+// (__sanitizer_install_malloc_and_free_hooks), which see the same events, and every test
+// keeps working unchanged. Limitations: glibc only (the project's platform); not supported
+// under TSan or MSan (neither is used by the project). allocation_counting_active() tells
+// whether counting really took effect in this executable (the self-test asserts it), so a
+// test can guard against a silently non-counting build with
+// ASSERT_TRUE(allocation_counting_active()).
 //
 // For Eigen there is a second, finer tool: see difflock/test/eigen_no_malloc.hpp.
 

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang-14, ASan+UBSan, invariants on) in build-fuzz/ and
+# runs each for SECONDS (default 20) on its committed corpus fuzz/corpus/<target>/.
+#   bash scripts/fuzz.sh            # 20 s per target (CI)
+#   bash scripts/fuzz.sh 300        # 5 min per target
+#   TARGETS="fuzz_mu_map" bash scripts/fuzz.sh 60
+# New interesting inputs go to build-fuzz/corpus-new/<target>/ (not the committed corpus);
+# a crash leaves build-fuzz/artifacts/<target>/crash-* and fails the script. To keep an
+# input as a regression case, copy it into fuzz/corpus/<target>/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+seconds=${1:-20}
+build_dir=${BUILD_DIR:-build-fuzz}
+jobs=${JOBS:-$(nproc)}
+
+if [ "${SKIP_SETUP:-0}" != 1 ]; then
+  SETUP_PACKAGES_ONLY=1 bash scripts/setup.sh
+fi
+
+cmake -S . -B "$build_dir" -G Ninja \
+  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DDIFFLOCK_BUILD_FUZZERS=ON -DDIFFLOCK_SANITIZE=address,undefined \
+  -DDIFFLOCK_CHECK_INVARIANTS=ON -DDIFFLOCK_BUILD_TESTS=OFF -DDIFFLOCK_BUILD_BENCH=OFF \
+  ${CMAKE_ARGS:-}
+
+all_targets=(fuzz_config fuzz_mu_map fuzz_ecu_tick)
+targets=()
+for t in ${TARGETS:-${all_targets[@]}}; do
+  # A target exists only once its module is in the tree (fuzz/CMakeLists.txt).
+  if ninja -C "$build_dir" -t targets all 2>/dev/null | grep -q "^$t:"; then targets+=("$t"); fi
+done
+[ ${#targets[@]} -gt 0 ] || { echo "fuzz: no fuzz targets configured" >&2; exit 1; }
+cmake --build "$build_dir" --parallel "$jobs" --target "${targets[@]}"
+
+export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:${ASAN_OPTIONS:-}"
+export UBSAN_OPTIONS="halt_on_error=1:abort_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
+status=0
+for t in "${targets[@]}"; do
+  corpus=fuzz/corpus/$t
+  new=$build_dir/corpus-new/$t
+  art=$build_dir/artifacts/$t
+  mkdir -p "$corpus" "$new" "$art"
+  echo "fuzz: $t for ${seconds}s"
+  # -rss_limit_mb/-malloc_limit_mb: a loader that allocates gigabytes on a small input is
+  # a finding too. -timeout: one input taking longer than 10 s is a finding.
+  if ! "$build_dir/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+      -malloc_limit_mb=1024 -max_len=8192 -print_final_stats=1 \
+      -artifact_prefix="$art/" "$new" "$corpus" 2>"$build_dir/$t.log"; then
+    echo "fuzz: $t FOUND A PROBLEM (see $build_dir/$t.log, $art/)" >&2
+    tail -40 "$build_dir/$t.log" >&2
+    status=1
+  else
+    grep -E "^stat::number_of_executed_units|^stat::new_units_added" "$build_dir/$t.log" | sed "s/^/fuzz: $t /"
+  fi
+done
+exit $status
