@@ -101,10 +101,13 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
   try {
     parsed = toml::parse("v = " + value, std::string_view("--set"));
   } catch (const toml::parse_error&) {
-    // A bare word (a mode or scenario name) is a string.
+    // A bare word (a mode or scenario name) is a string. Parse it as a quoted TOML string
+    // so it carries the "--set" source like every other override.
     toml::table t;
     t.insert("v", value);
-    parsed = std::move(t);
+    std::ostringstream quoted;
+    quoted << toml::toml_formatter{t};
+    parsed = toml::parse(quoted.str(), std::string_view("--set"));
   }
   std::vector<std::string> parts;
   std::stringstream ss(key);
@@ -127,7 +130,10 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
   if (const toml::node* old = t->get(parts.back()); old != nullptr && old->is_table()) {
     throw InputError({"--set", 0, key}, "is a table; set one of its keys instead");
   }
-  t->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
+  // Erase, then insert: assigning over an existing value would keep the old value's
+  // source position, and errors must point at the --set that supplied the value.
+  t->erase(parts.back());
+  t->insert(parts.back(), std::move(*parsed.get("v")));
 }
 
 std::string to_toml_string(const toml::table& table) {
@@ -274,6 +280,36 @@ std::vector<double> ConfigTable::numbers(std::string_view key, const std::vector
                     (e.is_number() ? number_text(x) : type_name(e)));
     }
     out.push_back(x);
+  }
+  return out;
+}
+
+std::vector<std::string> ConfigTable::strings(std::string_view key,
+                                              const std::vector<std::string>& fallback,
+                                              const std::vector<std::string>& choices) const {
+  const toml::node* n = get(key);
+  if (n == nullptr) return fallback;
+  std::string list;
+  for (const auto& c : choices)
+    list += (list.empty() ? "" : "|") + c;
+  const std::string each = choices.empty() ? std::string("a string") : "one of " + list;
+  if (!n->is_array())
+    fail(key, "expected an array of strings (each " + each + "), got " + type_name(*n));
+  const toml::array& arr = *n->as_array();
+  std::vector<std::string> out;
+  out.reserve(arr.size());
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const toml::node& e = arr[i];
+    if (!e.is_string()) {
+      fail(key, "element " + std::to_string(i) + ": expected " + each + ", got " + type_name(e));
+    }
+    std::string s = e.value<std::string>().value_or("");
+    if (!choices.empty() && std::find(choices.begin(), choices.end(), s) == choices.end()) {
+      const std::string hint = closest_match(s, choices);
+      fail(key, "element " + std::to_string(i) + ": expected " + each + ", got '" + s + "'" +
+                    (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
+    }
+    out.push_back(std::move(s));
   }
   return out;
 }
