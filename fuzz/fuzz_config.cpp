@@ -53,9 +53,9 @@ std::vector<std::string> overrides_in(std::string_view text) {
 
 #ifdef DIFFLOCK_FUZZ_HAVE_SIM
 const std::filesystem::path& scratch_file() {
-  static const std::filesystem::path p = std::filesystem::temp_directory_path() /
-                                         ("difflock-fuzz-config-" + std::to_string(getpid()) +
-                                          ".toml");
+  static const std::filesystem::path p =
+      std::filesystem::temp_directory_path() /
+      ("difflock-fuzz-config-" + std::to_string(getpid()) + ".toml");
   return p;
 }
 
@@ -79,7 +79,8 @@ void check(std::string_view text) {
   try {
     const difflock::sim::PreparedScenario prep2 = difflock::sim::prepare(again);
     const std::string resolved2 = difflock::to_toml_string(prep2.resolved);
-    if (resolved2 != resolved) finding("resolved config is not a fixed point", resolved + "\n---\n" + resolved2);
+    if (resolved2 != resolved)
+      finding("resolved config is not a fixed point", resolved + "\n---\n" + resolved2);
   } catch (const difflock::InputError& e) {
     finding("resolved config is rejected", std::string(e.what()) + "\n" + resolved);
   }

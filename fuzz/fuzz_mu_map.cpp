@@ -26,9 +26,8 @@ namespace {
 }
 
 const std::filesystem::path& scratch_file() {
-  static const std::filesystem::path p =
-      std::filesystem::temp_directory_path() /
-      ("difflock-fuzz-mu-" + std::to_string(getpid()) + ".csv");
+  static const std::filesystem::path p = std::filesystem::temp_directory_path() /
+                                         ("difflock-fuzz-mu-" + std::to_string(getpid()) + ".csv");
   return p;
 }
 

@@ -26,10 +26,11 @@ cmake -S . -B "$build_dir" -G Ninja \
   ${CMAKE_ARGS:-}
 
 all_targets=(fuzz_config fuzz_mu_map fuzz_ecu_tick)
+known=$(ninja -C "$build_dir" -t targets all)
 targets=()
 for t in ${TARGETS:-${all_targets[@]}}; do
   # A target exists only once its module is in the tree (fuzz/CMakeLists.txt).
-  if ninja -C "$build_dir" -t targets all 2>/dev/null | grep -q "^$t:"; then targets+=("$t"); fi
+  if grep -q "^$t: phony" <<<"$known"; then targets+=("$t"); fi
 done
 [ ${#targets[@]} -gt 0 ] || { echo "fuzz: no fuzz targets configured" >&2; exit 1; }
 cmake --build "$build_dir" --parallel "$jobs" --target "${targets[@]}"

@@ -6,3 +6,4 @@ difflock_add_test(NAME test_sim_scenarios
   LIBS difflock::sim difflock::test_support Threads::Threads)
 difflock_add_test(NAME test_simulate_cli SOURCES test_simulate_cli.cpp)
 add_dependencies(test_simulate_cli difflock_cli)
+difflock_add_test(NAME test_sim_faults SOURCES test_faults.cpp LIBS difflock::sim)

@@ -53,7 +53,9 @@ inline void note_free(const void* p) noexcept {
 
 #if defined(DIFFLOCK_ALLOC_COUNTER_ASAN)
 namespace {
-void asan_malloc_hook(const volatile void* /*ptr*/, std::size_t /*size*/) { note_allocation(); }
+void asan_malloc_hook(const volatile void* /*ptr*/, std::size_t /*size*/) {
+  note_allocation();
+}
 void asan_free_hook(const volatile void* ptr) {
   note_free(const_cast<const void*>(ptr));
 }

@@ -301,6 +301,10 @@ Topology from_config(const ConfigTable& t, bool finish) {
     return builtin_layout(layout, where);
   }
   if (!t.has("root") && !t.has("differentials")) {
+    // Mark the keys this table could have held as known, so that finish() can suggest
+    // one for a misspelt key ("layot" -> "did you mean 'layout'?").
+    (void)t.string("layout", "6x4");
+    (void)t.string("root", "");
     if (finish) t.finish();
     return builtin_layout("6x4");
   }

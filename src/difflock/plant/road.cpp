@@ -123,6 +123,8 @@ std::vector<double> gravel_profile(double mean, double stddev, double spacing_m,
   return out;
 }
 
+constexpr double kMaxMapDistance_m = 1e9;
+
 void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, FrictionMap& right) {
   const std::string name = file.string();
   std::ifstream in(file);
@@ -165,6 +167,11 @@ void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, Fri
         throw InputError({name, line_no, cols[c]}, "expected a number, got '" + cell + "'");
       }
       if (!std::isfinite(v[c])) throw InputError({name, line_no, cols[c]}, "must be finite");
+      // A distance beyond a million km is a typo; bounding it also keeps d + 1 m (the
+      // single-row extension below) and every row spacing representable.
+      if (c == 0 && std::abs(v[c]) > kMaxMapDistance_m) {
+        throw InputError({name, line_no, cols[c]}, "must be within [-1e9, 1e9] m");
+      }
       if (c > 0 && v[c] < 0.0) throw InputError({name, line_no, cols[c]}, "must be >= 0");
     }
     std::string extra;

@@ -15,5 +15,5 @@ configure_file(builtin_scenarios.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scen
 
 difflock_add_module(NAME sim
   SOURCES sim_config.cpp metrics.cpp trace.cpp runner.cpp scenario.cpp truck_world.cpp
-          simulation.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp
+          simulation.cpp faults.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp
   DEPS difflock::common difflock::plant nlohmann_json::nlohmann_json)

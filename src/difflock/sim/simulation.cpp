@@ -8,6 +8,7 @@
 #include "difflock/plant/road.hpp"
 #include "difflock/plant/sensors.hpp"
 #include "difflock/plant/truck_params.hpp"
+#include "difflock/sim/faults.hpp"
 #include "difflock/sim/truck_world.hpp"
 
 namespace difflock::sim {
@@ -79,6 +80,7 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   setup.plant.clutch = plant::clutch_from_config(clutch_table);
   setup.sensors = plant::sensors_from_config(root.table("sensors"));
   setup.driver = plant::driver_from_config(root.table("driver"));
+  const FaultConfig faults = faults_from_config(root.table("faults"));
   prep.controller = controller_factory(root, sim_table, prep.sim.controller);
   root.finish();
 
@@ -114,7 +116,8 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   } catch (const InputError& e) {
     relocate(e, root, "entry_speed_kmh");
   }
-  prep.plant = factory;
+  prep.plant = std::make_shared<FaultyPlantFactory>(factory, faults,
+                                                    factory->setup().truck.brake_capacity_Nm);
 
   const auto put = [&](const char* name, auto&& writer) {
     toml::table sub;
@@ -129,6 +132,7 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   put("clutch", [&](toml::table& o) { plant::to_config(s.plant.clutch, o); });
   put("sensors", [&](toml::table& o) { plant::to_config(s.sensors, o); });
   put("driver", [&](toml::table& o) { plant::to_config(s.driver, o); });
+  put("faults", [&](toml::table& o) { to_config(faults, o); });
   prep.controller->to_config(prep.resolved);
   return prep;
 }

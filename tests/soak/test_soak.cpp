@@ -1,0 +1,239 @@
+// Soak: for every controller the build provides, N seeded random gravel roads (profile
+// seeds, mean, spread, grade, entry speed, sensor noise seed) each with a random tuning
+// drawn from the controller's thesis grid ranges, run closed loop through the sim
+// single-run API. Must hold for every run: no crash (the process survives), no NaN (the
+// plant never goes non-finite; a synchronized run has finite window metrics), every
+// failure classified (one of the known reasons). The failure rate per controller and
+// reason is printed and written to DIFFLOCK_BINARY_DIR/soak_report.json.
+//
+// Deterministic: run i of controller c uses seed mix(c, i) whatever the thread count.
+//   DIFFLOCK_SOAK_RUNS  runs per controller (default 2000)
+//   DIFFLOCK_SOAK_JOBS  worker threads (default: hardware concurrency)
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "difflock/common/error.hpp"
+#include "difflock/sim/metrics.hpp"
+#include "difflock/sim/scenario.hpp"
+#include "difflock/sim/sim_config.hpp"
+#include "difflock/sim/simulation.hpp"
+
+namespace {
+
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+class Draw {
+ public:
+  explicit Draw(std::uint64_t seed) : s_(seed) {}
+  double uniform(double lo, double hi) {
+    s_ = splitmix(s_);
+    return lo + (hi - lo) * static_cast<double>(s_ >> 11) * 0x1.0p-53;
+  }
+  double log_uniform(double lo, double hi) { return std::exp(uniform(std::log(lo), std::log(hi))); }
+  std::uint64_t integer(std::uint64_t n) {
+    s_ = splitmix(s_);
+    return s_ % n;
+  }
+
+ private:
+  std::uint64_t s_;
+};
+
+std::string fmt(double x) {
+  std::ostringstream s;
+  s << std::setprecision(17) << x;
+  return s.str();
+}
+
+std::vector<std::string> random_overrides(const std::string& controller, std::uint64_t seed) {
+  Draw d(seed);
+  std::vector<std::string> o = {
+      "sim.controller=" + controller,
+      "road.gravel_seed_left=" + std::to_string(d.integer(1000000007ULL)),
+      "road.gravel_seed_right=" + std::to_string(d.integer(1000000007ULL)),
+      "road.gravel_mean=" + fmt(d.uniform(0.10, 0.35)),
+      "road.gravel_std=" + fmt(d.uniform(0.10, 0.40)),
+      "road.grade_percent=" + fmt(d.uniform(0.0, 15.0)),
+      "scenario.entry_speed_kmh=" + fmt(d.uniform(10.0, 20.0)),
+      "sensors.seed=" + std::to_string(d.integer(1000000007ULL)),
+  };
+  // A tuning from the controller's thesis grid range (Tables 4.2/4.3 as scaled in
+  // control/tuning.hpp), widened by a factor of 2 each way so poor tunings are visited too:
+  // LQR q1..q3 log-uniform in [0.5e2, 2e6], MPC q1..q3 in [0.5e4, 2e8], SMC k1..k3 uniform
+  // in [2.5, 100] rad/s^2. The fixed weights (LQR integrals, R, Q_SMC, phi) keep defaults.
+  auto q3 = [&](double lo, double hi) {
+    return fmt(d.log_uniform(lo, hi)) + ", " + fmt(d.log_uniform(lo, hi)) + ", " +
+           fmt(d.log_uniform(lo, hi));
+  };
+  if (controller == "lqr") o.push_back("lqr.q=[" + q3(0.5e2, 2e6) + ", 1e2, 1e5, 1e2]");
+  if (controller == "mpc") o.push_back("mpc.q=[" + q3(0.5e4, 2e8) + "]");
+  if (controller == "smc") {
+    o.push_back("smc.k=[" + fmt(d.uniform(2.5, 100.0)) + ", " + fmt(d.uniform(2.5, 100.0)) + ", " +
+                fmt(d.uniform(2.5, 100.0)) + "]");
+  }
+  return o;
+}
+
+const std::set<std::string>& known_failures() {
+  static const std::set<std::string> k = {"timeout",
+                                          "stopped",
+                                          "road_end",
+                                          "stalled",
+                                          "never_activated",
+                                          "aborted:timeout",
+                                          "aborted:wheel_speed_fault",
+                                          "aborted:speed_fault",
+                                          "aborted:lock_switch_fault",
+                                          "aborted:actuator_fault",
+                                          "aborted:controller_fault"};
+  return k;
+}
+
+int env_int(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v != nullptr && *v != '\0' ? std::atoi(v) : fallback;
+}
+
+struct Tally {
+  int runs = 0;
+  int synchronized = 0;
+  std::map<std::string, int> failures;
+  std::vector<std::string> violations;  // broken invariants (must stay empty)
+  double seconds = 0.0;
+};
+
+/// Whether `controller` can be prepared in this build (the controller core may be absent).
+bool available(const std::string& controller) {
+  try {
+    difflock::ConfigDocument doc = difflock::sim::load_scenario("gravel");
+    difflock::sim::apply_overrides(doc, {"sim.controller=" + controller});
+    (void)difflock::sim::prepare(doc);
+    return true;
+  } catch (const difflock::InputError&) {
+    return false;
+  }
+}
+
+Tally soak(const std::string& controller, std::uint64_t controller_index, int runs, int jobs) {
+  Tally tally;
+  std::mutex m;
+  std::atomic<int> next{0};
+  const auto t0 = std::chrono::steady_clock::now();
+  auto worker = [&] {
+    for (int i = next++; i < runs; i = next++) {
+      const std::uint64_t seed =
+          splitmix(controller_index * 0x100000000ULL + static_cast<std::uint64_t>(i));
+      const std::vector<std::string> over = random_overrides(controller, seed);
+      std::string outcome;
+      std::string violation;
+      try {
+        difflock::ConfigDocument doc = difflock::sim::load_scenario("gravel");
+        difflock::sim::apply_overrides(doc, over);
+        const auto prep = difflock::sim::prepare(doc);
+        const auto r =
+            difflock::sim::run(prep, {.record_trace = false, .measure_controller_time = false});
+        const auto& mt = r.metrics;
+        outcome = difflock::sim::failure_reason(mt);
+        if (mt.synchronized) {
+          for (double x : {mt.t_sync_s, mt.v_loss_mps, mt.jerk_rms_mps3, mt.brake_impulse_Nms,
+                           mt.engine_impulse_Nms, mt.shock_energy_J, mt.peak_yaw_moment_Nm,
+                           mt.peak_brake_torque_Nm}) {
+            if (!std::isfinite(x)) violation = "synchronized run with a non-finite metric";
+          }
+        } else if (outcome == "plant:non_finite") {
+          violation = "plant state became non-finite";
+        } else if (known_failures().count(outcome) == 0) {
+          violation = "unclassified failure '" + outcome + "'";
+        }
+      } catch (const std::exception& e) {
+        outcome = "exception";
+        violation = std::string("exception: ") + e.what();
+      }
+      std::lock_guard<std::mutex> lock(m);
+      ++tally.runs;
+      if (outcome.empty()) {
+        ++tally.synchronized;
+      } else {
+        ++tally.failures[outcome];
+      }
+      if (!violation.empty()) {
+        std::string args;
+        for (const auto& s : over)
+          args += " --set " + s;
+        tally.violations.push_back("run " + std::to_string(i) + ": " + violation + " (" + args +
+                                   ")");
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < jobs; ++j)
+    pool.emplace_back(worker);
+  for (auto& t : pool)
+    t.join();
+  tally.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return tally;
+}
+
+}  // namespace
+
+TEST(Soak, RandomGravelRoadsAndTuningsPerController) {
+  const int runs = env_int("DIFFLOCK_SOAK_RUNS", 2000);
+  const int jobs = std::max(
+      1, env_int("DIFFLOCK_SOAK_JOBS", static_cast<int>(std::thread::hardware_concurrency())));
+  std::ostringstream json;
+  json << "{\n  \"runs_per_controller\": " << runs << ",\n  \"controllers\": {";
+  bool first = true;
+  int tested = 0;
+  const auto& names = difflock::sim::controller_names();
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const std::string& name = names[c];
+    if (name == "none" || !available(name)) continue;
+    ++tested;
+    const Tally t = soak(name, c, runs, jobs);
+    EXPECT_EQ(t.runs, runs);
+    EXPECT_TRUE(t.violations.empty())
+        << name << ": " << t.violations.size()
+        << " violations, first: " << (t.violations.empty() ? "" : t.violations.front());
+    const double rate = 1.0 - static_cast<double>(t.synchronized) / static_cast<double>(t.runs);
+    std::cout << "soak " << name << ": " << t.runs << " runs in " << std::fixed
+              << std::setprecision(1) << t.seconds << " s, failure rate " << std::setprecision(3)
+              << rate;
+    for (const auto& [reason, n] : t.failures)
+      std::cout << ", " << reason << " " << n;
+    std::cout << "\n";
+    json << (first ? "" : ",") << "\n    \"" << name << "\": {\"runs\": " << t.runs
+         << ", \"synchronized\": " << t.synchronized << ", \"failure_rate\": " << rate
+         << ", \"wall_s\": " << t.seconds << ", \"failures\": {";
+    bool f1 = true;
+    for (const auto& [reason, n] : t.failures) {
+      json << (f1 ? "" : ", ") << "\"" << reason << "\": " << n;
+      f1 = false;
+    }
+    json << "}, \"violations\": " << t.violations.size() << "}";
+    first = false;
+  }
+  json << "\n  }\n}\n";
+  std::ofstream(std::string(DIFFLOCK_BINARY_DIR) + "/soak_report.json") << json.str();
+  if (tested == 0) GTEST_SKIP() << "no controller besides 'none' is available in this build";
+}
