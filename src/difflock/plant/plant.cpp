@@ -35,6 +35,18 @@ constexpr double kKernelThreshold = 1e-10;
 constexpr double kEngineRequestCeiling_Nm = 1e9;
 }  // namespace
 
+LockMask to_mask(const driveline::LockSet& locks) noexcept {
+  return static_cast<LockMask>(locks.bits().to_ulong() & 0xFFFFFFFFUL);
+}
+
+driveline::LockSet to_lock_set(LockMask mask) {
+  driveline::LockSet s;
+  for (int k = 0; k < static_cast<int>(driveline::kMaxDifferentials); ++k) {
+    if (mask & (LockMask{1} << k)) s.set(k);
+  }
+  return s;
+}
+
 const char* to_string(PlantStatus s) noexcept {
   switch (s) {
     case PlantStatus::ok:
@@ -48,11 +60,26 @@ const char* to_string(PlantStatus s) noexcept {
 }
 
 Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
-    : truck_(truck), road_(road), cfg_(cfg), layout_(make_layout(cfg.layout, truck)) {
+    : truck_(truck),
+      road_(road),
+      cfg_(cfg),
+      layout_(cfg.topology ? make_layout(*cfg.topology, truck, false)
+                           : make_layout(cfg.layout, truck)) {
+  nw_ = layout_.n_wheels();
+  nd_ = layout_.n_diffs();
+  if (nw_ <= kMaxWheels) {
+    for (int i = 0; i < nw_; ++i) {
+      wshaft_[static_cast<std::size_t>(i)] = layout_.wheel_shaft[static_cast<std::size_t>(i)];
+      wside_[static_cast<std::size_t>(i)] = layout_.wheel_side[static_cast<std::size_t>(i)];
+    }
+  }
   if (!(cfg.h_s > 0.0) || cfg.h_s > 0.01) {
     throw InputError({"", 0, "sim.h_s"}, "plant step must be in (0, 0.01] s");
   }
   i_g_ = truck.gear_ratio(cfg.gear);
+  const double alpha = cfg.grade_on ? road.grade_rad() : 0.0;
+  sin_a_ = std::sin(alpha);
+  cos_a_ = std::cos(alpha);
   J_e_out_ = truck.engine_inertia_kgm2 * i_g_ * i_g_;
   const int ns = layout_.n_shafts;
   const int nd = layout_.n_diffs();
@@ -109,10 +136,46 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
   }
   for (auto& c : clutches_)
     c = DogClutch(cfg.clutch);
+  for (int k = 0; k < nd; ++k) {
+    // Clutch signal: mean wheel speed of branch 0 minus branch 1, as weights.
+    const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
+    auto& wk = dw_weight_[static_cast<std::size_t>(k)];
+    wk.fill(0.0);
+    for (int b = 0; b < 2; ++b) {
+      const double sign = b == 0 ? 1.0 : -1.0;
+      for (int w : d.branch_wheels[b]) {
+        wk[static_cast<std::size_t>(w)] += sign / static_cast<double>(d.branch_wheels[b].size());
+      }
+    }
+  }
   for (int i = 0; i < layout_.n_wheels(); ++i) {
     const int axle = layout_.wheel_axle[static_cast<std::size_t>(i)];
     wheel_offset_m_[static_cast<std::size_t>(i)] =
         layout_.axles[static_cast<std::size_t>(axle)].offset_m;
+  }
+  // Normal-load shares. Static loads: the front (steer) group carries steer_axle_load_kg per
+  // axle, the driven rear group the rest. Pitch transfer dFz = m (a + g sin(alpha)) h_cg /
+  // wheelbase moves load from the front group to the rear group, shared equally by the
+  // axles of a group and equally left/right (a is the previous step's acceleration).
+  {
+    const double g = truck.gravity_mps2;
+    int n_front = 0, n_rear = 0;
+    for (const Axle& ax : layout_.axles)
+      (ax.front_group ? n_front : n_rear)++;
+    const double front_static = truck.steer_axle_load_kg * n_front;
+    const double rear_static = truck.mass_kg - front_static;
+    const double transfer = truck.mass_kg * truck.cg_height_m / truck.wheelbase_m;
+    for (int i = 0; i < nw_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const Axle& ax = layout_.axles[static_cast<std::size_t>(layout_.wheel_axle[k])];
+      if (ax.front_group) {
+        fz_static_N_[k] = 0.5 * front_static * g * cos_a_ / n_front;
+        fz_transfer_kg_[k] = -0.5 * transfer / n_front;
+      } else {
+        fz_static_N_[k] = 0.5 * rear_static * g * cos_a_ / n_rear;
+        fz_transfer_kg_[k] = 0.5 * transfer / n_rear;
+      }
+    }
   }
   update_outputs();
 }
@@ -132,26 +195,12 @@ double Plant::kinetic_energy() const noexcept {
 }
 
 void Plant::update_loads() noexcept {
-  // Static loads: the front (steer) group carries steer_axle_load_kg per axle, the driven
-  // rear group the rest. Pitch transfer dFz = m (a + g sin(alpha)) h_cg / wheelbase moves
-  // load from the front group to the rear group, shared equally by the axles of a group
-  // and equally left/right. `a_` is the previous step's acceleration.
-  const double g = truck_.gravity_mps2;
-  const double alpha = cfg_.grade_on ? road_.grade_rad() : 0.0;
-  int n_front = 0, n_rear = 0;
-  for (const Axle& ax : layout_.axles)
-    (ax.front_group ? n_front : n_rear)++;
-  const double front_static = truck_.steer_axle_load_kg * n_front;
-  const double rear_static = truck_.mass_kg - front_static;
-  const double dFz =
-      truck_.mass_kg * (a_ + g * std::sin(alpha)) * truck_.cg_height_m / truck_.wheelbase_m;
-  const double front_axle =
-      n_front > 0 ? (front_static * g * std::cos(alpha) - dFz) / n_front : 0.0;
-  const double rear_axle = n_rear > 0 ? (rear_static * g * std::cos(alpha) + dFz) / n_rear : 0.0;
-  for (int i = 0; i < layout_.n_wheels(); ++i) {
+  // Fz = static share * g cos(alpha) +- transfer share * m (a + g sin(alpha)) h_cg / wheelbase,
+  // with the per-wheel shares precomputed in the constructor (see there).
+  const double drive = a_ + truck_.gravity_mps2 * sin_a_;
+  for (int i = 0; i < nw_; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const Axle& ax = layout_.axles[static_cast<std::size_t>(layout_.wheel_axle[k])];
-    Fz_[k] = std::max(0.5 * (ax.front_group ? front_axle : rear_axle), 0.0);
+    Fz_[k] = std::max(fz_static_N_[k] + fz_transfer_kg_[k] * drive, 0.0);
   }
 }
 
@@ -167,26 +216,23 @@ void Plant::init_steady_state(double v_mps) {
     c.set_engaged(false);
   out_ = PlantOutputs{};
   update_loads();
-  const int nw = layout_.n_wheels();
+  const int nw = nw_;
   const double r = truck_.wheel_radius_m;
   const double g = truck_.gravity_mps2;
-  const double alpha = cfg_.grade_on ? road_.grade_rad() : 0.0;
   int loose = 0;
   TrackPoint tps[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    tps[k] =
-        road_.at(x_ + wheel_offset_m_[k], layout_.wheel_side[k] == 0 ? Track::left : Track::right);
+    tps[k] = road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
     loose += tps[k].loose ? 1 : 0;
   }
   const double crr =
       truck_.rolling_resistance_paved +
       (truck_.rolling_resistance_gravel - truck_.rolling_resistance_paved) * loose / nw;
   double R = 0.0;
-  if (cfg_.grade_on) R += truck_.mass_kg * g * std::sin(alpha);
+  if (cfg_.grade_on) R += truck_.mass_kg * g * sin_a_;
   if (cfg_.rolling_resistance_on) {
-    R += crr * truck_.mass_kg * g * std::cos(alpha) *
-         std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
+    R += crr * truck_.mass_kg * g * cos_a_ * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
   }
   if (cfg_.aero_on) R += 0.5 * truck_.air_density_kgpm3 * truck_.drag_area_m2 * v_ * std::fabs(v_);
   // Open differentials split torque equally, so in steady state every driven wheel carries
@@ -202,11 +248,10 @@ void Plant::init_steady_state(double v_mps) {
     const Surface s{tps[k].B, tps[k].C, tps[k].E, tps[k].mu, tps[k].loose};
     const double frac = std::fabs(F) / cap;
     const double kappa = std::copysign(slip_for_force_fraction(s, frac), F);
-    omega_[layout_.wheel_shaft[k]] =
-        (v_ + kappa * std::max(std::fabs(v_), truck_.slip_min_speed_mps)) / r;
+    omega_[wshaft_[k]] = (v_ + kappa * std::max(std::fabs(v_), truck_.slip_min_speed_mps)) / r;
     F_[k] = F;
   }
-  for (int k = layout_.n_diffs() - 1; k >= 0; --k) {  // children before parents
+  for (int k = nd_ - 1; k >= 0; --k) {  // children before parents
     const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
     omega_[d.input_shaft] = 0.5 * d.ratio * (omega_[d.output_shaft[0]] + omega_[d.output_shaft[1]]);
   }
@@ -214,7 +259,7 @@ void Plant::init_steady_state(double v_mps) {
   double wheel_power = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    wheel_power += F_[k] * r * omega_[layout_.wheel_shaft[k]];
+    wheel_power += F_[k] * r * omega_[wshaft_[k]];
   }
   const double T_out = omega_[0] != 0.0 ? wheel_power / omega_[0] : 0.0;
   const double drag_out = truck_.engine_drag_torque_Nm * i_g_;
@@ -232,13 +277,14 @@ void Plant::init_steady_state(double v_mps) {
   crr_ = crr;
   update_outputs();
   out_.T_engine_Nm = T_out;
+  out_.engine_limit_Nm = limit;
 }
 
 void Plant::apply_locks(LockMask new_locks, double* loss_per_diff) noexcept {
   const LockMask closing = new_locks & ~locks_;
   // Close one lock at a time so the shock energy can be attributed; the composed result
   // equals the single projection onto the final set (nested M-orthogonal projections).
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const LockMask bit = LockMask{1} << k;
     if (!(closing & bit)) continue;
     const double e0 = kinetic_energy();
@@ -256,11 +302,11 @@ void Plant::apply_locks(LockMask new_locks, double* loss_per_diff) noexcept {
 void Plant::force_locks(LockMask locks) noexcept {
   double loss[kMaxDiffs] = {};
   const LockMask old = locks_;
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     clutches_[static_cast<std::size_t>(k)].set_engaged((locks & (LockMask{1} << k)) != 0);
   }
   apply_locks(locks, loss);
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const LockMask bit = LockMask{1} << k;
     const double dw = out_.speed_difference_radps[static_cast<std::size_t>(k)];
     if ((locks & bit) && !(old & bit)) log_.push({t_, k, ClutchEventKind::engaged, dw, loss[k]});
@@ -277,37 +323,53 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   const double r = truck_.wheel_radius_m;
   const double g = truck_.gravity_mps2;
   const double m = truck_.mass_kg;
-  const int nw = layout_.n_wheels();
+  const int nw = nw_;
   const int ns = layout_.n_shafts;
-  const double alpha = cfg_.grade_on ? road_.grade_rad() : 0.0;
 
   // Actuators (held over the step).
   const double rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
   const double limit = truck_.full_load_torque_Nm(rpm) * i_g_ * truck_.gearbox_efficiency;
-  const double lagged = engine_.step(std::max(in.engine_request_Nm, 0.0));
+  // Actuator outputs enter the step as the mean of their values at both ends (trapezoid:
+  // second order for the smooth lag response instead of first order for a held value).
+  const double engine_before = engine_.output();
+  const double lagged = 0.5 * (engine_before + engine_.step(std::max(in.engine_request_Nm, 0.0)));
   const double Te = std::min(lagged, limit) - truck_.engine_drag_torque_Nm * i_g_;
   double Tb[kMaxWheels];
   double Tb_applied[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    Tb[k] = brakes_[k].step(in.brake_request_Nm[k]);
+    const double brake_before = brakes_[k].output();
+    Tb[k] = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
     // Coulomb brake friction, regularized: full torque against the rotation above
     // brake_zero_speed, fading linearly to zero at standstill, so it can never reverse a
     // wheel (the stiffness T/(J w0) is kept well inside the explicit step's stability).
-    const double w = omega_[layout_.wheel_shaft[k]];
+    const double w = omega_[wshaft_[k]];
     Tb_applied[k] = -Tb[k] * std::clamp(w / truck_.brake_zero_speed_radps, -1.0, 1.0);
   }
 
   // Shaft torques and the driveline step.
   const LockSet& set = sets_[locks_];
-  ShaftVector w_old = omega_;
-  tau_.setZero(ns);
-  tau_[0] = Te;
-  for (int i = 0; i < nw; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    tau_[layout_.wheel_shaft[k]] += Tb_applied[k] - F_[k] * r;
+  // Only the transmission output and the wheel shafts carry external torque, so the
+  // update is a sum of 1 + n_wheels columns of A (no general matrix-vector product).
+  double w_old[kMaxShafts];
+  for (int s = 0; s < ns; ++s)
+    w_old[s] = omega_[s];
+  {
+    const double* A = set.A.data();
+    const Eigen::Index lda = set.A.rows();
+    double* w = omega_.data();
+    const double c0 = h * Te;
+    for (int s = 0; s < ns; ++s)
+      w[s] += c0 * A[s];
+    for (int i = 0; i < nw; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const int col = wshaft_[k];
+      const double c = h * (Tb_applied[k] - F_[k] * r);
+      const double* a = A + col * lda;
+      for (int s = 0; s < ns; ++s)
+        w[s] += c * a[s];
+    }
   }
-  omega_.noalias() += h * (set.A * tau_);
   if (++steps_ % kProjectEvery == 0) {
     const double scale = std::max(omega_.cwiseAbs().maxCoeff(), 1.0);
     out_.constraint_drift = (set.C * omega_).cwiseAbs().maxCoeff() / scale;
@@ -323,9 +385,9 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
     Ftot += F_[static_cast<std::size_t>(i)];
   const double v_old = v_;
   double R = 0.0;
-  if (cfg_.grade_on) R += m * g * std::sin(alpha);
+  if (cfg_.grade_on) R += m * g * sin_a_;
   if (cfg_.rolling_resistance_on) {
-    R += crr_ * m * g * std::cos(alpha) * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
+    R += crr_ * m * g * cos_a_ * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
   }
   if (cfg_.aero_on) R += 0.5 * truck_.air_density_kgpm3 * truck_.drag_area_m2 * v_ * std::fabs(v_);
   v_ += h * (Ftot - R) / m;
@@ -335,7 +397,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   double wb = 0.0, wt = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const int s = layout_.wheel_shaft[k];
+    const int s = wshaft_[k];
     const double wm = 0.5 * (w_old[s] + omega_[s]);
     wb += Tb_applied[k] * wm;
     wt += -F_[k] * r * wm + F_[k] * 0.5 * (v_old + v_);
@@ -346,17 +408,21 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   out_.work_resistance_J += -h * R * 0.5 * (v_old + v_);
 
   // Tires: loads with the previous step's acceleration, then the relaxation lag toward the
-  // Magic Formula force at the new slip (implicit Euler: unconditionally stable).
+  // Magic Formula force at the new slip (exact exponential for a held target; one
+  // exp per step, the time constant sigma / max(|v|, v_min) is the same for every tire).
   update_loads();
   const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
+  // Relaxation time constant sigma / max(|v|, v_min). The floor v_min keeps the lag in
+  // front of the (then very stiff, damper-like) regularized slip at standstill; without
+  // it the wheel/tire mode is unstable for the explicit step (h * Ck r^2 / (J v) >> 2).
+  // Known limitation: after a full stop the lagged force (tau = 1.2 s) rocks the truck.
   const double rate = vabs / truck_.relaxation_length_m;
-  const double blend = h * rate / (1.0 + h * rate);
+  const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    tps[k] =
-        road_.at(x_ + wheel_offset_m_[k], layout_.wheel_side[k] == 0 ? Track::left : Track::right);
+    tps[k] = road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
     loose += tps[k].loose ? 1 : 0;
-    const double kappa = (r * omega_[layout_.wheel_shaft[k]] - v_) / vabs;
+    const double kappa = (r * omega_[wshaft_[k]] - v_) / vabs;
     const double Fss =
         tps[k].mu * Fz_[k] * magic_formula_shape(tps[k].B, tps[k].C, tps[k].E, kappa);
     F_[k] += blend * (Fss - F_[k]);
@@ -375,7 +441,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   out_.engine_limit_Nm = limit;
   LockMask next = locks_;
   double dws[kMaxDiffs] = {};
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     const LockMask bit = LockMask{1} << k;
     const ClutchState before = clutches_[kk].state();
@@ -398,7 +464,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
     const LockMask closing = next & ~locks_;
     double loss[kMaxDiffs] = {};
     apply_locks(next, loss);
-    for (int k = 0; k < layout_.n_diffs(); ++k) {
+    for (int k = 0; k < nd_; ++k) {
       if (closing & (LockMask{1} << k)) {
         log_.push({t_, k, ClutchEventKind::engaged, dws[static_cast<std::size_t>(k)],
                    loss[static_cast<std::size_t>(k)]});
@@ -414,34 +480,31 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
 }
 
 void Plant::update_outputs() noexcept {
-  const int nw = layout_.n_wheels();
+  const int nw = nw_;
   out_.t_s = t_;
   out_.x_m = x_;
   out_.v_mps = v_;
   out_.a_mps2 = a_;
   out_.n_wheels = nw;
-  out_.n_diffs = layout_.n_diffs();
+  out_.n_diffs = nd_;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    out_.omega_radps[k] = omega_[layout_.wheel_shaft[k]];
+    out_.omega_radps[k] = omega_[wshaft_[k]];
     out_.F_N[k] = F_[k];
     out_.Fz_N[k] = Fz_[k];
-    yaw += (layout_.wheel_side[k] == 0 ? -F_[k] : F_[k]);
+    yaw += (wside_[k] == 0 ? -F_[k] : F_[k]);
   }
   out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw;
   out_.engine_speed_rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
   out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
   out_.locks = locks_;
-  for (int k = 0; k < layout_.n_diffs(); ++k) {
-    const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
-    double mean[2] = {0.0, 0.0};
-    for (int b = 0; b < 2; ++b) {
-      for (int w : d.branch_wheels[b])
-        mean[b] += omega_[layout_.wheel_shaft[static_cast<std::size_t>(w)]];
-      mean[b] /= static_cast<double>(d.branch_wheels[b].size());
-    }
-    out_.speed_difference_radps[static_cast<std::size_t>(k)] = mean[0] - mean[1];
+  for (int k = 0; k < nd_; ++k) {
+    const auto& wk = dw_weight_[static_cast<std::size_t>(k)];
+    double dw = 0.0;
+    for (int i = 0; i < nw; ++i)
+      dw += wk[static_cast<std::size_t>(i)] * out_.omega_radps[static_cast<std::size_t>(i)];
+    out_.speed_difference_radps[static_cast<std::size_t>(k)] = dw;
   }
   out_.kinetic_energy_J = kinetic_energy();
 }

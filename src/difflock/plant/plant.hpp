@@ -25,7 +25,19 @@
 // states relax toward the Magic Formula value at the new slip (implicit Euler of the lag).
 // The shaft update is exactly power-consistent (see driveline_dynamics notes in plant.cpp).
 // The normal loads of a step use the acceleration of the previous step (a one-step lag that
-// avoids an algebraic loop between load transfer and tire forces).
+// avoids an algebraic loop between load transfer and tire forces). Actuator torques enter
+// a step as the mean of the actuator outputs at its two ends. Default h = 1 ms, chosen by
+// the step-halving study in tests/plant/test_scenarios.cpp: halving h changes v and every
+// wheel speed at t = 10 s (open-loop, PI driver) by 2.1e-4 (split-mu) and 1.2e-4 (gravel)
+// relative; h = 2 ms gives 4.1e-4 / 5.7e-4.
+//
+// Locks follow the requests: a clutch closes after its engagement window (dog_clutch.hpp)
+// and opens as soon as its request bit is dropped. force_locks() closes locks at once (by
+// hand, skipping the window); keep their request bits set or the next step opens them.
+//
+// Known limitation: the force-lag tire (time constant sigma / max(|v|, v_min), 1.2 s at
+// standstill) lets a truck braked to a full stop rock back and forth for a few seconds;
+// the plant is meant for rolling trucks (v well above v_min = 0.5 m/s).
 //
 // step() is noexcept and allocation-free: the reduced-coordinate matrices of every lock set
 // of the layout are precomputed at construction.
@@ -34,6 +46,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,9 +61,16 @@ namespace difflock::plant {
 /// Bit k set = differential k of the layout locked (requested or engaged).
 using LockMask = std::uint32_t;
 
+/// Lock masks <-> driveline::LockSet (same differential indices).
+LockMask to_mask(const driveline::LockSet& locks) noexcept;
+driveline::LockSet to_lock_set(LockMask mask);
+
 /// What the plant needs besides truck and road (chosen by the scenario / runner).
 struct PlantConfig {
-  std::string layout = "6x4";
+  std::string layout = "6x4";  ///< a built-in layout (ignored when `topology` is set)
+  /// A custom driveline tree (driveline::from_config / load_layout); its own ratios and
+  /// shaft inertias are used. Empty: the built-in `layout` with the truck's ratios.
+  std::optional<driveline::Topology> topology;
   int gear = 9;       ///< 1-based, fixed during a run
   double h_s = 1e-3;  ///< plant step; the dead times should be multiples of it
   ClutchParams clutch{};
@@ -171,10 +191,17 @@ class Plant {
   ShaftVector tau_;
   LockMask locks_ = 0;
   double t_ = 0.0, x_ = 0.0, v_ = 0.0, a_ = 0.0;
+  double sin_a_ = 0.0, cos_a_ = 1.0;  ///< grade (0 when grade_on is false)
   double crr_ = 0.0;  ///< rolling-resistance coefficient under the wheels (last step)
   std::array<double, kMaxWheels> F_{};
   std::array<double, kMaxWheels> Fz_{};
   std::array<double, kMaxWheels> wheel_offset_m_{};
+  std::array<double, kMaxWheels> fz_static_N_{};     ///< static normal load per wheel
+  std::array<double, kMaxWheels> fz_transfer_kg_{};  ///< dFz per unit (a + g sin alpha)
+  std::array<int, kMaxWheels> wshaft_{};             ///< cached layout_.wheel_shaft
+  std::array<int, kMaxWheels> wside_{};              ///< cached layout_.wheel_side
+  int nw_ = 0, nd_ = 0;
+  std::array<std::array<double, kMaxWheels>, kMaxDiffs> dw_weight_{};  ///< clutch signal weights
   DelayLagActuator engine_;
   std::array<DelayLagActuator, kMaxWheels> brakes_{};
   std::array<DogClutch, kMaxDiffs> clutches_{};
