@@ -1,5 +1,7 @@
 difflock_add_test(NAME test_control_supervisor SOURCES test_supervisor.cpp LIBS difflock::control)
 difflock_add_test(NAME test_control_tuning SOURCES test_tuning.cpp LIBS difflock::control)
+difflock_add_test(NAME test_control_supervisor_robust SOURCES test_supervisor_robust.cpp
+                  LIBS difflock::control)
 if(EXISTS ${PROJECT_SOURCE_DIR}/src/difflock/linalg/care.hpp)
   difflock_add_test(NAME test_control_controllers SOURCES test_controllers.cpp
                     LIBS difflock::control)

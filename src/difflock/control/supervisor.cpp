@@ -1,7 +1,10 @@
 #include "difflock/control/supervisor.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+
+#include "difflock/common/invariant.hpp"
 
 namespace difflock::control {
 
@@ -10,6 +13,22 @@ namespace {
 constexpr int kIa = static_cast<int>(Diff::ia);
 constexpr int kIwf = static_cast<int>(Diff::iw_front);
 constexpr int kIwr = static_cast<int>(Diff::iw_rear);
+
+constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
+/// A wheel this much slower than the truck (ω r < ratio · v − margin) is implausible.
+constexpr double kMinWheelSpeedRatio = 0.5;
+/// The other wheels' mean must move this much for an unchanged reading to count as stuck.
+constexpr double kStuckOthersDelta_radps = 1.0;
+
+/// Advances a "condition held since" timer; true once it has held for `hold_s`.
+bool held(bool condition, double t_s, double& since_s, double hold_s) noexcept {
+  if (!condition) {
+    since_s = kNoTime;
+    return false;
+  }
+  if (std::isnan(since_s)) since_s = t_s;
+  return t_s - since_s >= hold_s;
+}
 
 double sign_of(double x) noexcept {
   return x < 0.0 ? -1.0 : 1.0;
@@ -25,6 +44,7 @@ Supervisor::Supervisor(const SupervisorConfig& config, double wheel_radius_m)
   if (!(std::isfinite(wheel_radius_m) && wheel_radius_m > 0.0)) {
     throw std::invalid_argument("supervisor: wheel radius must be finite and > 0");
   }
+  reset();
 }
 
 void Supervisor::reset() noexcept {
@@ -34,6 +54,63 @@ void Supervisor::reset() noexcept {
   have_last_driver_ = false;
   driver_hold_Nm_ = 0.0;
   sign_ = {1.0, 1.0, 1.0};
+  wheel_low_since_s_.fill(kNoTime);
+  wheel_same_since_s_.fill(kNoTime);
+  wheel_last_.fill(0.0);
+  others_at_same_.fill(0.0);
+  speed_high_since_s_ = kNoTime;
+  requested_since_s_.fill(kNoTime);
+  coupled_since_s_.fill(kNoTime);
+  ever_requested_.fill(false);
+  have_last_wheels_ = false;
+}
+
+AbortReason Supervisor::check_plausibility(const SupervisorInput& in) noexcept {
+  const auto& w = in.wheel_speed_radps;
+  const double v = in.speed_mps;
+  const double m = cfg_.plausibility_margin_mps;
+  AbortReason found = AbortReason::none;
+  double fastest_mps = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < kDrivenWheels; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    fastest_mps = std::max(fastest_mps, w[k] * r_m_);
+    if (held(w[k] * r_m_ < kMinWheelSpeedRatio * v - m, in.t_s, wheel_low_since_s_[k],
+             cfg_.plausibility_time_s)) {
+      found = AbortReason::wheel_speed_fault;
+    }
+    const double others = (w[0] + w[1] + w[2] + w[3] - w[k]) / 3.0;
+    const bool same = have_last_wheels_ && w[k] == wheel_last_[k];
+    if (same && std::isnan(wheel_same_since_s_[k])) others_at_same_[k] = others;
+    if (held(same, in.t_s, wheel_same_since_s_[k], cfg_.wheel_stuck_time_s) &&
+        std::abs(others - others_at_same_[k]) > kStuckOthersDelta_radps) {
+      found = AbortReason::wheel_speed_fault;
+    }
+  }
+  wheel_last_ = w;
+  have_last_wheels_ = true;
+  if (found == AbortReason::none &&
+      held(v > fastest_mps + m, in.t_s, speed_high_since_s_, cfg_.plausibility_time_s)) {
+    found = AbortReason::speed_fault;
+  }
+  return found;
+}
+
+bool Supervisor::lock_switch_silent(const SupervisorInput& in,
+                                    const SupervisorOutput& out) noexcept {
+  bool silent = false;
+  for (int d = 0; d < kDifferentials; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    const bool pending = out.controlling && !in.lock_engaged[i];
+    ever_requested_[i] = ever_requested_[i] || (pending && out.lock_request[i]);
+    if (held(pending && out.lock_request[i], in.t_s, requested_since_s_[i],
+             cfg_.lock_switch_timeout_s)) {
+      silent = true;
+    }
+    const bool coupled =
+        pending && ever_requested_[i] && std::abs(in.est_omega(d + 1)) < cfg_.omega_lb_radps;
+    if (held(coupled, in.t_s, coupled_since_s_[i], cfg_.lock_switch_timeout_s)) silent = true;
+  }
+  return silent;
 }
 
 bool Supervisor::in_window(double diff) const noexcept {
@@ -112,6 +189,9 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept
     } else if (!speed_ok) {
       phase_ = Phase::aborted;
       reason_ = AbortReason::speed_fault;
+    } else if (const AbortReason r = check_plausibility(in); r != AbortReason::none) {
+      phase_ = Phase::aborted;
+      reason_ = r;
     }
   }
 
@@ -148,6 +228,21 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept
     have_last_driver_ = true;
   }
   fill_outputs(in, out);
+  if (out.controlling && lock_switch_silent(in, out)) {
+    phase_ = Phase::aborted;
+    reason_ = AbortReason::lock_switch_fault;
+    fill_outputs(in, out);
+  }
+  // Never a lock request for an open differential outside the engagement window, and
+  // none at all for an open one unless synchronizing (after an abort or when done only the
+  // engaged locks stay requested).
+#if DIFFLOCK_INVARIANTS_ENABLED
+  for (int d = 0; d < kDifferentials; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    DIFFLOCK_INVARIANT(!out.lock_request[i] || in.lock_engaged[i] ||
+                       (out.controlling && in_window(in.est_omega(d + 1))));
+  }
+#endif
 }
 
 }  // namespace difflock::control

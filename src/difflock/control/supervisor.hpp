@@ -18,7 +18,11 @@
 //    pending ones are withdrawn.
 // Abort reasons: timeout (t − t_start > timeout_s while synchronizing), wheel_speed_fault /
 // speed_fault (non-finite or |value| above the plausibility bound; checked every tick, also
-// while inactive), controller_fault (reported by the caller through abort()).
+// while inactive; and the plausibility checks between signals of SupervisorConfig: a wheel
+// far slower than the truck, a stuck wheel reading, a speed above every driven wheel),
+// lock_switch_fault (a request held, or a requested differential turning together, for
+// lock_switch_timeout_s without the switch reporting), controller_fault (reported by the
+// caller through abort()).
 //
 // References (3.1)/(3.71): ω_avg_ref = (1 + κ_ref) v̂ / r with rate (1 + κ_ref) a / r (3.72);
 // each difference reference is ±omega_ref on the side chosen by the policy at activation:
@@ -71,6 +75,10 @@ class Supervisor {
 
  private:
   void latch_signs(const Eigen::Vector4d& est) noexcept;
+  /// Plausibility between signals; returns the fault found this tick (or none).
+  AbortReason check_plausibility(const SupervisorInput& in) noexcept;
+  /// Lock-switch supervision after the outputs of this tick are known.
+  bool lock_switch_silent(const SupervisorInput& in, const SupervisorOutput& out) noexcept;
   void fill_outputs(const SupervisorInput& in, SupervisorOutput& out) const noexcept;
   bool in_window(double diff) const noexcept;
 
@@ -83,6 +91,16 @@ class Supervisor {
   double driver_hold_Nm_ = 0.0;
   bool have_last_driver_ = false;
   std::array<double, kDifferentials> sign_{1.0, 1.0, 1.0};
+  // Plausibility timers: start time of the current run of implausible ticks, or NaN.
+  std::array<double, kDrivenWheels> wheel_low_since_s_{};
+  std::array<double, kDrivenWheels> wheel_last_{};
+  std::array<double, kDrivenWheels> wheel_same_since_s_{};
+  std::array<double, kDrivenWheels> others_at_same_{};
+  double speed_high_since_s_ = 0.0;
+  std::array<double, kDifferentials> requested_since_s_{};
+  std::array<double, kDifferentials> coupled_since_s_{};
+  std::array<bool, kDifferentials> ever_requested_{};
+  bool have_last_wheels_ = false;
 };
 
 }  // namespace difflock::control

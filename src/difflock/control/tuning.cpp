@@ -94,6 +94,11 @@ SupervisorConfig read_supervisor(const ConfigTable& t) {
   c.policy = policy == "keep_sign" ? RefSidePolicy::keep_sign : RefSidePolicy::yaw_cancel;
   c.max_wheel_speed_radps = t.number("max_wheel_speed_radps", c.max_wheel_speed_radps, pos);
   c.max_speed_mps = t.number("max_speed_mps", c.max_speed_mps, pos);
+  c.plausibility_time_s = t.number("plausibility_time_s", c.plausibility_time_s, pos);
+  c.plausibility_margin_mps =
+      t.number("plausibility_margin_mps", c.plausibility_margin_mps, NumberRule::non_negative());
+  c.wheel_stuck_time_s = t.number("wheel_stuck_time_s", c.wheel_stuck_time_s, pos);
+  c.lock_switch_timeout_s = t.number("lock_switch_timeout_s", c.lock_switch_timeout_s, pos);
   t.finish();
   return c;
 }
@@ -169,6 +174,10 @@ void write_supervisor(const SupervisorConfig& c, toml::table& t) {
   t.insert_or_assign("reference_policy", std::string(to_string(c.policy)));
   t.insert_or_assign("max_wheel_speed_radps", c.max_wheel_speed_radps);
   t.insert_or_assign("max_speed_mps", c.max_speed_mps);
+  t.insert_or_assign("plausibility_time_s", c.plausibility_time_s);
+  t.insert_or_assign("plausibility_margin_mps", c.plausibility_margin_mps);
+  t.insert_or_assign("wheel_stuck_time_s", c.wheel_stuck_time_s);
+  t.insert_or_assign("lock_switch_timeout_s", c.lock_switch_timeout_s);
 }
 
 void write_lqr(const LqrTuning& c, toml::table& t) {

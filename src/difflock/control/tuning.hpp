@@ -65,6 +65,21 @@ struct SupervisorConfig {
   RefSidePolicy policy = RefSidePolicy::keep_sign;
   double max_wheel_speed_radps = 250.0;  ///< plausibility bound (|ω| above = fault)
   double max_speed_mps = 60.0;           ///< plausibility bound on the speed signal
+  // Plausibility between signals (issue 7 item 2), each held for plausibility_time_s
+  // before it aborts, so one noisy sample never does:
+  //  - a driven wheel slower than half the vehicle speed minus the margin (ω r < v/2 − m):
+  //    a dropped-out sensor (the controller never brakes a wheel towards standstill);
+  //  - the vehicle speed above every driven wheel plus the margin (v > max ω r + m): the
+  //    driven wheels cannot all be slower than the truck while it is driven (speed bias).
+  double plausibility_time_s = 0.2;
+  double plausibility_margin_mps = 0.5;
+  /// A wheel-speed reading bitwise unchanged this long while the other wheels' mean moved
+  /// by more than 1 rad/s is stuck.
+  double wheel_stuck_time_s = 0.5;
+  /// A lock request held this long without the switch reporting, or a requested
+  /// differential whose estimated difference stays below ω_lb (the wheels turn together)
+  /// this long without the switch reporting: the lock switch is faulty.
+  double lock_switch_timeout_s = 2.0;
 };
 
 struct LqrTuning {
