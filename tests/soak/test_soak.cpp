@@ -82,15 +82,15 @@ std::vector<std::string> random_overrides(const std::string& controller, std::ui
   // control/tuning.hpp), widened by a factor of 2 each way so poor tunings are visited too:
   // LQR q1..q3 log-uniform in [0.5e2, 2e6], MPC q1..q3 in [0.5e4, 2e8], SMC k1..k3 uniform
   // in [2.5, 100] rad/s^2. The fixed weights (LQR integrals, R, Q_SMC, phi) keep defaults.
-  auto q3 = [&](double lo, double hi) {
-    return fmt(d.log_uniform(lo, hi)) + ", " + fmt(d.log_uniform(lo, hi)) + ", " +
-           fmt(d.log_uniform(lo, hi));
+  auto q3 = [&](const std::string& table, double lo, double hi) {
+    for (const char* k : {"q1", "q2", "q3"})
+      o.push_back(table + "." + k + "=" + fmt(d.log_uniform(lo, hi)));
   };
-  if (controller == "lqr") o.push_back("lqr.q=[" + q3(0.5e2, 2e6) + ", 1e2, 1e5, 1e2]");
-  if (controller == "mpc") o.push_back("mpc.q=[" + q3(0.5e4, 2e8) + "]");
+  if (controller == "lqr") q3("lqr", 0.5e2, 2e6);
+  if (controller == "mpc") q3("mpc", 0.5e4, 2e8);
   if (controller == "smc") {
-    o.push_back("smc.k=[" + fmt(d.uniform(2.5, 100.0)) + ", " + fmt(d.uniform(2.5, 100.0)) + ", " +
-                fmt(d.uniform(2.5, 100.0)) + "]");
+    for (const char* k : {"k1", "k2", "k3"})
+      o.push_back(std::string("smc.") + k + "=" + fmt(d.uniform(2.5, 100.0)));
   }
   return o;
 }
