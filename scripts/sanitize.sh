@@ -31,4 +31,5 @@ cmake --build "$build_dir" --parallel "$jobs"
 # failure). detect_leaks=1: LeakSanitizer runs at exit. UBSan prints a stack trace.
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1:check_initialization_order=1:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="halt_on_error=1:abort_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
-ctest --test-dir "$build_dir" --output-on-failure --parallel "$jobs" ${CTEST_ARGS:-}
+# The soak (label soak) is a Release-speed workload; it is not rerun under the sanitizers.
+ctest --test-dir "$build_dir" --output-on-failure --parallel "$jobs" -LE soak ${CTEST_ARGS:-}

@@ -9,6 +9,7 @@
 // Deterministic: run i of controller c uses seed mix(c, i) whatever the thread count.
 //   DIFFLOCK_SOAK_RUNS  runs per controller (default 2000)
 //   DIFFLOCK_SOAK_JOBS  worker threads (default: hardware concurrency)
+//   DIFFLOCK_SOAK_SET   extra KEY=VALUE overrides for every run, space-separated
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -91,6 +92,12 @@ std::vector<std::string> random_overrides(const std::string& controller, std::ui
   if (controller == "smc") {
     for (const char* k : {"k1", "k2", "k3"})
       o.push_back(std::string("smc.") + k + "=" + fmt(d.uniform(2.5, 100.0)));
+  }
+  // Extra overrides for every run, separated by spaces (e.g. to compare supervisor settings).
+  if (const char* extra = std::getenv("DIFFLOCK_SOAK_SET"); extra != nullptr) {
+    std::istringstream words(extra);
+    for (std::string w; words >> w;)
+      o.push_back(w);
   }
   return o;
 }

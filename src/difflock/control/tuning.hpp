@@ -71,7 +71,7 @@ struct SupervisorConfig {
   //    a dropped-out sensor (the controller never brakes a wheel towards standstill);
   //  - the vehicle speed above every driven wheel plus the margin (v > max ω r + m): the
   //    driven wheels cannot all be slower than the truck while it is driven (speed bias).
-  double plausibility_time_s = 0.2;
+  double plausibility_time_s = 1.0;
   double plausibility_margin_mps = 0.5;
   /// A wheel-speed reading bitwise unchanged this long while the other wheels' mean moved
   /// by more than 1 rad/s is stuck.
@@ -79,7 +79,7 @@ struct SupervisorConfig {
   /// A lock request held this long without the switch reporting, or a requested
   /// differential whose estimated difference stays below ω_lb (the wheels turn together)
   /// this long without the switch reporting: the lock switch is faulty.
-  double lock_switch_timeout_s = 2.0;
+  double lock_switch_timeout_s = 4.0;
 };
 
 struct LqrTuning {
