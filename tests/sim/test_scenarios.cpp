@@ -81,12 +81,15 @@ TEST(Scenarios, ErrorsNameFileLineAndKey) {
                 .find(":1: key 'base': expected one of gravel|split-mu, got 'gravl' (did you mean "
                       "'gravel'?)"),
             std::string::npos);
+#if !defined(DIFFLOCK_SIM_WITH_CONTROL)
+  // Without the controller core its tables are unknown and its names unavailable.
   ConfigDocument t = sim::load_scenario("split-mu");
   difflock::apply_override(t, "lqr.q1=3");
   EXPECT_NE(message_of([&] { sim::prepare(t); }).find("key 'lqr': unknown key"), std::string::npos);
   ConfigDocument c = sim::load_scenario("split-mu");
   difflock::apply_override(c, "sim.controller=smc");
   EXPECT_NE(message_of([&] { sim::prepare(c); }).find("not available"), std::string::npos);
+#endif
 }
 
 TEST(Scenarios, ResolvedConfigReproducesTheTraceBitForBit) {
