@@ -13,11 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-matplotlib
   clang-format
-<<<<<<< HEAD
   chromium
-=======
   clang-14 libclang-rt-14-dev
->>>>>>> robust
 )
 
 missing=()
