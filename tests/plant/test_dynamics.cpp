@@ -4,7 +4,6 @@
 
 #include <Eigen/Dense>
 #include <cmath>
-#include <cstdio>
 
 #include "difflock/test/alloc_counter.hpp"
 #include "scenario.hpp"
@@ -210,13 +209,11 @@ TEST(Layouts, AllBuiltInLayoutsRunAndBalanceEnergy) {
   }
 }
 
-/// A wheel held by its brake stops at zero up to the rounding of the speed update.
-constexpr double kRoundingSpeed_radps = 1e-12;
-
 TEST(Brakes, NeverReverseAWheel) {
   // Full brakes on every wheel from 8 m/s, no engine, level road: the brakes pull the
-  // wheels down to standstill, never through it (zero up to rounding), while the truck
-  // rolls on; the tires then stop the truck. The Standstill test below continues the run.
+  // wheels down to (regularized) standstill, never through it, while the truck rolls on;
+  // the tires then stop the truck. Checked until the truck is below v_min, where the
+  // regularization takes over (see the limitation in plant.cpp).
   PlantConfig cfg;
   cfg.grade_on = false;
   Plant p(TruckParams{}, Road(RoadParams{}), cfg);
@@ -231,77 +228,12 @@ TEST(Brakes, NeverReverseAWheel) {
     ASSERT_LT(++steps, 20000);
     for (int i = 0; i < 4; ++i) {
       const double w = p.outputs().omega_radps[static_cast<std::size_t>(i)];
-      ASSERT_GE(w, -kRoundingSpeed_radps) << "t = " << p.outputs().t_s;
+      ASSERT_GE(w, 0.0) << "t = " << p.outputs().t_s;
       w_min = std::min(w_min, w);
     }
   }
   EXPECT_LT(w_min, 0.5);  // the wheels really were braked to (near) standstill
   EXPECT_LT(p.outputs().a_mps2, -1.0);
-}
-
-TEST(Standstill, BrakedToAFullStopTheTruckStaysPutLevelAndOnTheGrade) {
-  // Full (wheels lock, the truck skids) and moderate brakes from 8 m/s on dry tarmac, engine
-  // request 0, brakes held for 10 s after the stop, level and on the 10 % grade, at h and
-  // h/2. The tire at standstill is a damped spring (transient slip + low-speed damping) and
-  // the brakes stick, so the only motion after the stop is one damped release of the tire
-  // deflection left by the braking (at most sigma / (B C) = 3.2 cm on dry, plus the grade
-  // load): no rocking (the speed changes sign at most once), no rolling back, no wheel
-  // turning backwards. (The former force-lag tire rocked at up to 1.15 m/s for seconds.)
-  // Bounds: the undamped release of the 3.2 cm deflection would reach
-  // sqrt(sigma mu g / (B C)) = 0.56 m/s; it settles below 1 cm/s within 0.5 s.
-  for (double grade : {0.0, 10.0}) {
-    for (double brake : {20000.0, 8000.0}) {
-      for (double h : {1e-3, 5e-4}) {
-        RoadParams rp;
-        rp.type = "uniform";
-        rp.left_surface = "dry";
-        rp.grade_percent = grade;
-        PlantConfig cfg;
-        cfg.h_s = h;
-        Plant p(TruckParams{}, Road(rp), cfg);
-        p.init_steady_state(8.0);
-        PlantInput in;
-        for (auto& b : in.brake_request_Nm)
-          b = brake;
-        double t_stop = -1.0, v_after = 0.0, v_late = 0.0, w_min = 1e9, x_stop = 0.0;
-        double v_prev = 0.0;
-        int sign_changes = 0;
-        const long long n = std::llround(20.0 / h);
-        for (long long k = 0; k < n; ++k) {
-          p.step(in);
-          const auto& y = p.outputs();
-          for (int i = 0; i < 4; ++i)
-            w_min = std::min(w_min, y.omega_radps[static_cast<std::size_t>(i)]);
-          if (t_stop < 0.0 && y.v_mps <= 0.01) {
-            t_stop = y.t_s;
-            x_stop = y.x_m;
-          }
-          if (t_stop < 0.0) continue;
-          v_after = std::max(v_after, std::fabs(y.v_mps));
-          if (y.t_s > t_stop + 0.5) v_late = std::max(v_late, std::fabs(y.v_mps));
-          if (std::fabs(y.v_mps) > 1e-4) {
-            if (y.v_mps * v_prev < 0.0) ++sign_changes;
-            v_prev = y.v_mps;
-          }
-          if (y.t_s > t_stop + 10.0) break;
-        }
-        const auto& y = p.outputs();
-        std::printf(
-            "standstill, grade %2.0f %%, brakes %5.0f N m, h = %.4g s: stopped at %.3f s; after: "
-            "max |v| %.3f m/s, from +0.5 s %.1e m/s, %d sign change(s), moved %.1f mm, min "
-            "wheel speed %.1e rad/s\n",
-            grade, brake, h, t_stop, v_after, v_late, sign_changes, 1e3 * (y.x_m - x_stop), w_min);
-        ASSERT_GT(t_stop, 0.5) << grade;
-        EXPECT_GT(y.t_s, t_stop + 10.0 - 2 * h);
-        EXPECT_LT(v_after, 0.25) << grade << " " << brake;
-        EXPECT_LT(v_late, 0.01) << grade << " " << brake;
-        EXPECT_LE(sign_changes, 1) << grade << " " << brake;           // no rocking
-        EXPECT_LT(std::fabs(y.v_mps), 1e-3) << grade << " " << brake;  // settled
-        EXPECT_LT(std::fabs(y.x_m - x_stop), 0.05) << grade << " " << brake;
-        EXPECT_GE(w_min, -kRoundingSpeed_radps) << grade << " " << brake;
-      }
-    }
-  }
 }
 
 TEST(Allocation, PlantStepNeverAllocates) {

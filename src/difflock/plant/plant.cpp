@@ -33,9 +33,6 @@ constexpr double kRollingZeroSpeed_mps = 0.1;
 /// Null-space threshold for the constraint matrices (entries are gear ratios of order 1).
 constexpr double kKernelThreshold = 1e-10;
 constexpr double kEngineRequestCeiling_Nm = 1e9;
-/// Brake stick solve: sweeps and relative torque tolerance of the projected Gauss-Seidel.
-constexpr int kBrakeMaxSweeps = 200;
-constexpr double kBrakeTolerance = 1e-13;
 }  // namespace
 
 LockMask to_mask(const driveline::LockSet& locks) noexcept {
@@ -128,33 +125,6 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
     set.S = S;
     set.A = A;
     set.P = A * M;
-    for (int c = 0; c <= nw_; ++c) {
-      const int col = c == 0 ? 0 : wshaft_[static_cast<std::size_t>(c - 1)];
-      for (int s = 0; s < ns; ++s)
-        set.hA[static_cast<std::size_t>(c * kMaxShafts + s)] = cfg.h_s * A(s, col);
-    }
-  }
-  fixed_6x4_ = ns == 7 && nw_ == 4 && nd == 3;
-  inv_h_ = 1.0 / cfg.h_s;
-  h_per_m_ = cfg.h_s / truck.mass_kg;
-  grade_force_N_ = cfg.grade_on ? truck.mass_kg * truck.gravity_mps2 * sin_a_ : 0.0;
-  rolling_force_N_ = cfg.rolling_resistance_on ? truck.mass_kg * truck.gravity_mps2 * cos_a_ : 0.0;
-  aero_coeff_ = cfg.aero_on ? 0.5 * truck.air_density_kgpm3 * truck.drag_area_m2 : 0.0;
-  crr_per_loose_ =
-      (truck.rolling_resistance_gravel - truck.rolling_resistance_paved) / std::max(nw_, 1);
-  inv_sigma_ = 1.0 / truck.relaxation_length_m;
-  rpm_per_radps_out_ = i_g_ * 60.0 / kTwoPi;
-  {
-    const double scale = i_g_ * truck.gearbox_efficiency;
-    const auto& rpm = truck.engine_curve_rpm;
-    const auto& T = truck.engine_curve_Nm;
-    curve_rpm_ = rpm;
-    curve_Nm_.resize(T.size());
-    curve_slope_.assign(T.size(), 0.0);
-    for (std::size_t i = 0; i < T.size(); ++i) {
-      curve_Nm_[i] = T[i] * scale;
-      if (i + 1 < T.size()) curve_slope_[i] = (T[i + 1] - T[i]) * scale / (rpm[i + 1] - rpm[i]);
-    }
   }
 
   const double h = cfg.h_s;
@@ -210,30 +180,18 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
   update_outputs();
 }
 
-double Plant::engine_limit_Nm(double omega_out_radps) const noexcept {
-  // TruckParams::full_load_torque_Nm with the scale to the output and the segment slopes
-  // precomputed (no division in the step).
-  const double rpm = omega_out_radps * rpm_per_radps_out_;
-  const std::size_t n = curve_rpm_.size();
-  if (n == 0 || rpm < curve_rpm_.front() || rpm > curve_rpm_.back()) return 0.0;
-  // Segment of the last call first (the speed moves little per step).
-  std::size_t i = curve_seg_;
-  if (i >= 1 && i < n && rpm <= curve_rpm_[i] && rpm >= curve_rpm_[i - 1]) {
-    return curve_Nm_[i - 1] + (rpm - curve_rpm_[i - 1]) * curve_slope_[i - 1];
-  }
-  for (i = 1; i < n; ++i) {
-    curve_seg_ = i;
-    if (rpm <= curve_rpm_[i])
-      return curve_Nm_[i - 1] + (rpm - curve_rpm_[i - 1]) * curve_slope_[i - 1];
-  }
-  return curve_Nm_.back();
-}
-
 const Plant::ShaftMatrix& Plant::constraint_matrix(LockMask locks) const noexcept {
   return sets_[locks].C;
 }
 const Plant::ShaftMatrix& Plant::null_space(LockMask locks) const noexcept {
   return sets_[locks].S;
+}
+
+double Plant::kinetic_energy() const noexcept {
+  double e = 0.5 * truck_.mass_kg * v_ * v_;
+  for (int s = 0; s < layout_.n_shafts; ++s)
+    e += 0.5 * J_[s] * omega_[s] * omega_[s];
+  return e;
 }
 
 void Plant::update_loads() noexcept {
@@ -290,9 +248,7 @@ void Plant::init_steady_state(double v_mps) {
     const Surface s{tps[k].B, tps[k].C, tps[k].E, tps[k].mu, tps[k].loose};
     const double frac = std::fabs(F) / cap;
     const double kappa = std::copysign(slip_for_force_fraction(s, frac), F);
-    omega_[wshaft_[k]] = (v_ + kappa * std::fabs(v_)) / r;  // steady transient slip
-    kappa_t_[k] = kappa;
-    brake_prev_Nm_[k] = 0.0;
+    omega_[wshaft_[k]] = (v_ + kappa * std::max(std::fabs(v_), truck_.slip_min_speed_mps)) / r;
     F_[k] = F;
   }
   for (int k = nd_ - 1; k >= 0; --k) {  // children before parents
@@ -308,7 +264,8 @@ void Plant::init_steady_state(double v_mps) {
   const double T_out = omega_[0] != 0.0 ? wheel_power / omega_[0] : 0.0;
   const double drag_out = truck_.engine_drag_torque_Nm * i_g_;
   T_ss_ = T_out + drag_out;
-  const double limit = engine_limit_Nm(omega_[0]);
+  const double rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
+  const double limit = truck_.full_load_torque_Nm(rpm) * i_g_ * truck_.gearbox_efficiency;
   if (T_ss_ > limit) {
     throw InputError("in gear " + std::to_string(cfg_.gear) + " the engine cannot hold " +
                      std::to_string(v_) + " m/s: needs " + std::to_string(T_ss_) +
@@ -361,238 +318,136 @@ void Plant::force_locks(LockMask locks) noexcept {
   out_.engine_limit_Nm = limit;
 }
 
-template <int NW>
-void Plant::brake_torques(const LockSet& set, const double* Tb, const double* w_free,
-                          double* T) noexcept {
-  // Coulomb brakes with stick, implicit in the wheel speeds at the end of the step:
-  // w+_i = w_free_i + sum_j G_ij T_j with G = h A restricted to the wheel shafts (symmetric
-  // positive semidefinite), |T_i| <= Tb_i, T_i = -Tb_i sign(w+_i) while the wheel turns and
-  // w+_i = 0 while it sticks. A braked wheel therefore stops exactly and is held (on a
-  // grade too) as long as the brake can hold it; it never reverses.
-  const int nw = NW > 0 ? NW : nw_;
-  const double* hA = set.hA.data();
-  auto G = [&](int i, int j) {
-    return hA[(j + 1) * kMaxShafts + wshaft_[static_cast<std::size_t>(i)]];
-  };
-  // Sliding guess: full torque against the free rotation. It is the solution when no
-  // braked wheel reaches or crosses zero with it (the usual case while rolling).
-  bool sliding = true;
-  for (int i = 0; i < nw; ++i) {
-    const double wf = w_free[wshaft_[static_cast<std::size_t>(i)]];
-    T[i] = wf > 0.0 ? -Tb[i] : (wf < 0.0 ? Tb[i] : 0.0);
-  }
-  for (int i = 0; i < nw && sliding; ++i) {
-    if (!(Tb[i] > 0.0)) continue;
-    const double wf = w_free[wshaft_[static_cast<std::size_t>(i)]];
-    double wp = wf;
-    for (int j = 0; j < nw; ++j)
-      wp += G(i, j) * T[j];
-    sliding = wp * wf > 0.0;
-  }
-  if (sliding) return;
-  // Sticking or stopping: projected Gauss-Seidel on the box-constrained problem (coordinate
-  // descent of a convex quadratic), warm-started from the previous step's torques.
-  double tmax = 0.0;
-  for (int i = 0; i < nw; ++i) {
-    T[i] = std::clamp(brake_prev_Nm_[static_cast<std::size_t>(i)], -Tb[i], Tb[i]);
-    tmax = std::max(tmax, Tb[i]);
-  }
-  for (int sweep = 0; sweep < kBrakeMaxSweeps; ++sweep) {
-    double change = 0.0;
-    for (int i = 0; i < nw; ++i) {
-      if (!(Tb[i] > 0.0)) continue;
-      double wp = w_free[wshaft_[static_cast<std::size_t>(i)]];
-      for (int j = 0; j < nw; ++j)
-        wp += G(i, j) * T[j];
-      const double t = std::clamp(T[i] - wp / G(i, i), -Tb[i], Tb[i]);
-      change = std::max(change, std::fabs(t - T[i]));
-      T[i] = t;
-    }
-    if (change <= kBrakeTolerance * tmax) break;
-  }
-}
-
 PlantStatus Plant::step(const PlantInput& in) noexcept {
-  return fixed_6x4_ ? step_n<7, 4, 3>(in) : step_n<0, 0, 0>(in);
-}
-
-template <int NS>
-double Plant::kinetic_energy_n() const noexcept {
-  const int ns = NS > 0 ? NS : layout_.n_shafts;
-  const double* J = J_.data();
-  const double* w = omega_.data();
-  double e = truck_.mass_kg * v_ * v_;
-  for (int s = 0; s < ns; ++s)
-    e += J[s] * w[s] * w[s];
-  return 0.5 * e;
-}
-
-double Plant::kinetic_energy() const noexcept {
-  return kinetic_energy_n<0>();
-}
-
-template <int NS, int NW, int ND>
-PlantStatus Plant::step_n(const PlantInput& in) noexcept {
-  const int nw = NW > 0 ? NW : nw_;
-  const int ns = NS > 0 ? NS : layout_.n_shafts;
-  const int nd = ND > 0 ? ND : nd_;
   const double h = cfg_.h_s;
   const double r = truck_.wheel_radius_m;
+  const double g = truck_.gravity_mps2;
+  const double m = truck_.mass_kg;
+  const int nw = nw_;
+  const int ns = layout_.n_shafts;
 
   // Actuators (held over the step).
-  const double limit = engine_limit_Nm(omega_[0]);
+  const double rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
+  const double limit = truck_.full_load_torque_Nm(rpm) * i_g_ * truck_.gearbox_efficiency;
   // Actuator outputs enter the step as the mean of their values at both ends (trapezoid:
   // second order for the smooth lag response instead of first order for a held value).
   const double engine_before = engine_.output();
   const double lagged = 0.5 * (engine_before + engine_.step(std::max(in.engine_request_Nm, 0.0)));
   const double Te = std::min(lagged, limit) - truck_.engine_drag_torque_Nm * i_g_;
-  double* w = omega_.data();
-  double Tb[kMaxWheels];  // brake capacity of the step (>= 0)
-  bool any_brake = false;
+  double Tb[kMaxWheels];
+  double Tb_applied[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const double brake_before = brakes_[k].output();
     Tb[k] = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
-    any_brake = any_brake || Tb[k] > 0.0;
+    // Coulomb brake friction, regularized: full torque against the rotation above
+    // brake_zero_speed, fading linearly to zero at standstill, so it can never reverse a
+    // wheel (the stiffness T/(J w0) is kept well inside the explicit step's stability).
+    const double w = omega_[wshaft_[k]];
+    Tb_applied[k] = -Tb[k] * std::clamp(w / truck_.brake_zero_speed_radps, -1.0, 1.0);
   }
 
   // Shaft torques and the driveline step.
   const LockSet& set = sets_[locks_];
   // Only the transmission output and the wheel shafts carry external torque, so the
-  // update is a sum of 1 + n_wheels columns of h A (no general matrix-vector product).
-  // First the engine and tire torques (the "free" speeds), then the brakes.
+  // update is a sum of 1 + n_wheels columns of A (no general matrix-vector product).
   double w_old[kMaxShafts];
   for (int s = 0; s < ns; ++s)
-    w_old[s] = w[s];
-  const double* hA = set.hA.data();
-  for (int s = 0; s < ns; ++s)
-    w[s] += Te * hA[s];
-  for (int i = 0; i < nw; ++i) {
-    const double c = -F_[static_cast<std::size_t>(i)] * r;
-    const double* a = hA + (i + 1) * kMaxShafts;
+    w_old[s] = omega_[s];
+  {
+    const double* A = set.A.data();
+    const Eigen::Index lda = set.A.rows();
+    double* w = omega_.data();
+    const double c0 = h * Te;
     for (int s = 0; s < ns; ++s)
-      w[s] += c * a[s];
-  }
-  double Tb_applied[kMaxWheels] = {};
-  if (any_brake) {
-    brake_torques<NW>(set, Tb, w, Tb_applied);
+      w[s] += c0 * A[s];
     for (int i = 0; i < nw; ++i) {
-      const double c = Tb_applied[i];
-      if (c == 0.0) continue;
-      const double* a = hA + (i + 1) * kMaxShafts;
+      const auto k = static_cast<std::size_t>(i);
+      const int col = wshaft_[k];
+      const double c = h * (Tb_applied[k] - F_[k] * r);
+      const double* a = A + col * lda;
       for (int s = 0; s < ns; ++s)
         w[s] += c * a[s];
     }
   }
-  for (int i = 0; i < nw; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    brake_prev_Nm_[k] = Tb_applied[k];
-    out_.T_brake_Nm[k] = std::fabs(Tb_applied[k]);
-  }
   if (++steps_ % kProjectEvery == 0) {
     const double scale = std::max(omega_.cwiseAbs().maxCoeff(), 1.0);
     out_.constraint_drift = (set.C * omega_).cwiseAbs().maxCoeff() / scale;
-    const ShaftVector wp = set.P * omega_;
-    omega_ = wp;
+    const ShaftVector w = set.P * omega_;
+    omega_ = w;
   }
 
   // Vehicle.
+  int loose = 0;
+  TrackPoint tps[kMaxWheels];
   double Ftot = 0.0;
   for (int i = 0; i < nw; ++i)
     Ftot += F_[static_cast<std::size_t>(i)];
   const double v_old = v_;
-  const double R =
-      grade_force_N_ +
-      crr_ * rolling_force_N_ * std::clamp(v_ * (1.0 / kRollingZeroSpeed_mps), -1.0, 1.0) +
-      aero_coeff_ * v_ * std::fabs(v_);
-  v_ += (Ftot - R) * h_per_m_;
+  double R = 0.0;
+  if (cfg_.grade_on) R += m * g * sin_a_;
+  if (cfg_.rolling_resistance_on) {
+    R += crr_ * m * g * cos_a_ * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
+  }
+  if (cfg_.aero_on) R += 0.5 * truck_.air_density_kgpm3 * truck_.drag_area_m2 * v_ * std::fabs(v_);
+  v_ += h * (Ftot - R) / m;
   x_ += h * v_;
-  const double v_mean = 0.5 * (v_old + v_);
 
   // Energy accounting (exact for this scheme, see the notes at the top).
   double wb = 0.0, wt = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const int s = wshaft_[k];
-    const double wm = 0.5 * (w_old[s] + w[s]);
+    const double wm = 0.5 * (w_old[s] + omega_[s]);
     wb += Tb_applied[k] * wm;
-    wt += F_[k] * (v_mean - r * wm);
+    wt += -F_[k] * r * wm + F_[k] * 0.5 * (v_old + v_);
   }
-  out_.work_engine_J += h * Te * 0.5 * (w_old[0] + w[0]);
+  out_.work_engine_J += h * Te * 0.5 * (w_old[0] + omega_[0]);
   out_.work_brake_J += h * wb;
   out_.work_tire_J += h * wt;
-  out_.work_resistance_J += -h * R * v_mean;
+  out_.work_resistance_J += -h * R * 0.5 * (v_old + v_);
 
-  // Tires: loads with the previous step's acceleration, then the transient slip (tire
-  // deflection / sigma) advanced with the slip velocity at the new speeds, exactly for a
-  // held slip velocity: sigma dk'/dt = (r w - v) - |v| k'. Force = Magic Formula at k' plus
-  // the low-speed damping (see tire.hpp).
-  const double drive = a_ + truck_.gravity_mps2 * sin_a_;
-  const double vabs = std::fabs(v_);
-  const double lam_h = h * vabs * inv_sigma_;
-  const double em1 = std::expm1(-lam_h);
-  const double decay = 1.0 + em1;
-  const double gain = vabs > 0.0 ? -em1 / vabs : h * inv_sigma_;  // (1 - e^-lam h) / |v|
-  const double fade = low_speed_fade(vabs, truck_.slip_min_speed_mps);
-  const double inv_v_low = 1.0 / truck_.slip_min_speed_mps;
-  int loose = 0;
-  double yaw = 0.0;
+  // Tires: loads with the previous step's acceleration, then the relaxation lag toward the
+  // Magic Formula force at the new slip (exact exponential for a held target; one
+  // exp per step, the time constant sigma / max(|v|, v_min) is the same for every tire).
+  update_loads();
+  const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
+  // Relaxation time constant sigma / max(|v|, v_min). The floor v_min keeps the lag in
+  // front of the (then very stiff, damper-like) regularized slip at standstill; without
+  // it the wheel/tire mode is unstable for the explicit step (h * Ck r^2 / (J v) >> 2).
+  // Known limitation: after a full stop the lagged force (tau = 1.2 s) rocks the truck.
+  const double rate = vabs / truck_.relaxation_length_m;
+  const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    Fz_[k] = std::max(fz_static_N_[k] + fz_transfer_kg_[k] * drive, 0.0);
-    const TrackPoint tp =
-        road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
-    loose += tp.loose ? 1 : 0;
-    const double wk = w[wshaft_[k]];
-    const double vs = r * wk - v_;
-    double kt = kappa_t_[k] * decay + vs * gain;
-    // Deflection limit at low speed: the deflection u = sigma k' of a tire that slides at
-    // standstill is the one at which its linearized spring (B C mu Fz / sigma) carries the
-    // full friction mu Fz, so |k'| <= 1 / (B C); without the limit a skid stop would end with
-    // u = sigma (60 cm) of wound-up deflection and a wheel spinning at standstill would wind
-    // it up without bound (the decay |v| k' vanishes there). Above v_low the limit
-    // |vs| / v_low exceeds the steady slip |vs| / |v| and never acts.
-    // (Same as clamping to max(1 / (B C), |vs| / v_low), the division only when it acts.)
-    const double lim = std::fabs(vs) * inv_v_low;
-    if (std::fabs(kt) > lim && std::fabs(kt) * tp.B * tp.C > 1.0) {
-      kt = std::copysign(std::max(lim, 1.0 / (tp.B * tp.C)), kt);
-    }
-    kappa_t_[k] = kt;
-    double ke = kt;
-    if (fade > 0.0)
-      ke +=
-          fade *
-          low_speed_damping_s(tp.B, tp.C, tp.mu, truck_.relaxation_length_m, truck_.gravity_mps2) *
-          vs;
-    F_[k] = tp.mu * Fz_[k] * magic_formula_shape(tp.B, tp.C, tp.E, ke);
-    out_.slip[k] = kt;
-    out_.mu[k] = tp.mu;
-    out_.omega_radps[k] = wk;
-    out_.F_N[k] = F_[k];
-    out_.Fz_N[k] = Fz_[k];
-    yaw += (wside_[k] == 0 ? -F_[k] : F_[k]);
+    tps[k] = road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
+    loose += tps[k].loose ? 1 : 0;
+    const double kappa = (r * omega_[wshaft_[k]] - v_) / vabs;
+    const double Fss =
+        tps[k].mu * Fz_[k] * magic_formula_shape(tps[k].B, tps[k].C, tps[k].E, kappa);
+    F_[k] += blend * (Fss - F_[k]);
+    out_.slip[k] = kappa;
+    out_.mu[k] = tps[k].mu;
+    out_.T_brake_Nm[k] = std::fabs(Tb_applied[k]);
   }
-  crr_ = truck_.rolling_resistance_paved + crr_per_loose_ * loose;
-  a_ = (v_ - v_old) * inv_h_;
+  crr_ = truck_.rolling_resistance_paved +
+         (truck_.rolling_resistance_gravel - truck_.rolling_resistance_paved) * loose / nw;
+  a_ = (v_ - v_old) / h;
   t_ += h;
-  out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw;
 
   // Dog clutches on the wheel-speed differences.
-  update_outputs_n<NS, NW, ND>();
+  update_outputs();
   out_.T_engine_Nm = Te;
   out_.engine_limit_Nm = limit;
   LockMask next = locks_;
   double dws[kMaxDiffs] = {};
-  for (int k = 0; k < nd; ++k) {
+  for (int k = 0; k < nd_; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     const LockMask bit = LockMask{1} << k;
-    const bool request = (in.lock_request & bit) != 0;
-    // An open clutch without a request stays open (update() would change nothing).
-    if (!request && clutches_[kk].state() == ClutchState::open) continue;
     const ClutchState before = clutches_[kk].state();
     const double dw = out_.speed_difference_radps[kk];
     dws[kk] = dw;
-    const int change = clutches_[kk].update(request, dw, h);
+    const int change = clutches_[kk].update((in.lock_request & bit) != 0, dw, h);
     const ClutchState after = clutches_[kk].state();
     if (change > 0) {
       next |= bit;
@@ -609,7 +464,7 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
     const LockMask closing = next & ~locks_;
     double loss[kMaxDiffs] = {};
     apply_locks(next, loss);
-    for (int k = 0; k < nd; ++k) {
+    for (int k = 0; k < nd_; ++k) {
       if (closing & (LockMask{1} << k)) {
         log_.push({t_, k, ClutchEventKind::engaged, dws[static_cast<std::size_t>(k)],
                    loss[static_cast<std::size_t>(k)]});
@@ -619,38 +474,19 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
     out_.T_engine_Nm = Te;
     out_.engine_limit_Nm = limit;
   }
-  if (!std::isfinite(v_) || !std::isfinite(w[0])) return PlantStatus::non_finite;
+  if (!std::isfinite(v_) || !std::isfinite(omega_[0])) return PlantStatus::non_finite;
   if (v_ <= 0.0) return PlantStatus::stalled;
   return PlantStatus::ok;
 }
 
-template <int NS, int NW, int ND>
-void Plant::update_outputs_n() noexcept {
-  // The per-wheel signals of a step (speeds, forces, loads, yaw moment) are written by the
-  // step itself; this adds the rest.
-  const int nw = NW > 0 ? NW : nw_;
-  const int nd = ND > 0 ? ND : nd_;
+void Plant::update_outputs() noexcept {
+  const int nw = nw_;
   out_.t_s = t_;
   out_.x_m = x_;
   out_.v_mps = v_;
   out_.a_mps2 = a_;
   out_.n_wheels = nw;
-  out_.n_diffs = nd;
-  out_.engine_speed_rpm = omega_[0] * rpm_per_radps_out_;
-  out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
-  out_.locks = locks_;
-  for (int k = 0; k < nd; ++k) {
-    const auto& wk = dw_weight_[static_cast<std::size_t>(k)];
-    double dw = 0.0;
-    for (int i = 0; i < nw; ++i)
-      dw += wk[static_cast<std::size_t>(i)] * out_.omega_radps[static_cast<std::size_t>(i)];
-    out_.speed_difference_radps[static_cast<std::size_t>(k)] = dw;
-  }
-  out_.kinetic_energy_J = kinetic_energy_n<NS>();
-}
-
-void Plant::update_outputs() noexcept {
-  const int nw = nw_;
+  out_.n_diffs = nd_;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -660,7 +496,17 @@ void Plant::update_outputs() noexcept {
     yaw += (wside_[k] == 0 ? -F_[k] : F_[k]);
   }
   out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw;
-  update_outputs_n<0, 0, 0>();
+  out_.engine_speed_rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
+  out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
+  out_.locks = locks_;
+  for (int k = 0; k < nd_; ++k) {
+    const auto& wk = dw_weight_[static_cast<std::size_t>(k)];
+    double dw = 0.0;
+    for (int i = 0; i < nw; ++i)
+      dw += wk[static_cast<std::size_t>(i)] * out_.omega_radps[static_cast<std::size_t>(i)];
+    out_.speed_difference_radps[static_cast<std::size_t>(k)] = dw;
+  }
+  out_.kinetic_energy_J = kinetic_energy();
 }
 
 }  // namespace difflock::plant

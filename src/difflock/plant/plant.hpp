@@ -21,28 +21,23 @@
 //   for (...) { p.step(in); const plant::PlantOutputs& y = p.outputs(); ... }
 //
 // Integration: semi-implicit (symplectic) Euler with fixed step h: shaft speeds and the
-// vehicle speed are advanced with the forces at the start of the step (the brakes implicitly,
-// see below), then the transient slips (tire deflection / sigma) advance with the slip
-// velocity at the new speeds (exact for a held slip velocity) and the tire forces are the
-// Magic Formula at the transient slip plus a low-speed damping (tire.hpp).
+// vehicle speed are advanced with the forces at the start of the step, then the tire force
+// states relax toward the Magic Formula value at the new slip (implicit Euler of the lag).
 // The shaft update is exactly power-consistent (see driveline_dynamics notes in plant.cpp).
 // The normal loads of a step use the acceleration of the previous step (a one-step lag that
 // avoids an algebraic loop between load transfer and tire forces). Actuator torques enter
 // a step as the mean of the actuator outputs at its two ends. Default h = 1 ms, chosen by
 // the step-halving study in tests/plant/test_scenarios.cpp: halving h changes v and every
-// wheel speed at t = 10 s (open-loop, PI driver) by 2.0e-4 (split-mu) and 6.5e-4 (gravel)
-// relative; h = 2 ms gives 4.2e-4 / 1.5e-3 (gravel: spinning wheels on a random mu(d)).
+// wheel speed at t = 10 s (open-loop, PI driver) by 2.1e-4 (split-mu) and 1.2e-4 (gravel)
+// relative; h = 2 ms gives 4.1e-4 / 5.7e-4.
 //
 // Locks follow the requests: a clutch closes after its engagement window (dog_clutch.hpp)
 // and opens as soon as its request bit is dropped. force_locks() closes locks at once (by
 // hand, skipping the window); keep their request bits set or the next step opens them.
 //
-// Standstill: the transient-slip tire is a damped spring at standstill and the brakes are
-// Coulomb friction with stick (solved implicitly in the wheel speeds at the end of the step:
-// a braked wheel stops exactly and is held while the brake can hold it, never reversed), so
-// a truck braked to a stop stays put, on the grade too, after one damped release of the tire
-// deflection (tests/plant/test_dynamics.cpp, Standstill). v_min (slip_min_speed_mps) is the
-// speed below which the low-speed damping and the deflection limit act.
+// Known limitation: the force-lag tire (time constant sigma / max(|v|, v_min), 1.2 s at
+// standstill) lets a truck braked to a full stop rock back and forth for a few seconds;
+// the plant is meant for rolling trucks (v well above v_min = 0.5 m/s).
 //
 // step() is noexcept and allocation-free: the reduced-coordinate matrices of every lock set
 // of the layout are precomputed at construction.
@@ -177,29 +172,11 @@ class Plant {
     ShaftMatrix S;  ///< null-space basis
     ShaftMatrix A;  ///< S (S^T M S)^-1 S^T: shaft accelerations per shaft torque
     ShaftMatrix P;  ///< A M: M-orthogonal projection onto the null space (impact)
-    /// h times the columns of A the step needs, contiguous: column 0 = shaft 0 (engine
-    /// torque), column 1 + i = wheel i's shaft; entry (c, s) at c * kMaxShafts + s.
-    std::array<double, (kMaxWheels + 1) * kMaxShafts> hA{};
   };
-  /// The step for NS shafts, NW wheels, ND differentials known at compile time (the 6x4
-  /// path, loops unrolled) or, with zeros, read from the layout (any tree).
-  template <int NS, int NW, int ND>
-  PlantStatus step_n(const PlantInput& in) noexcept;
-  template <int NS, int NW, int ND>
-  void update_outputs_n() noexcept;
-  /// Brake torques of a step on the wheel shafts from the capacities Tb and the speeds
-  /// w_free after the other torques (Coulomb friction with stick, see plant.cpp).
-  template <int NW>
-  void brake_torques(const LockSet& set, const double* Tb, const double* w_free,
-                     double* T) noexcept;
-  template <int NS>
-  double kinetic_energy_n() const noexcept;
   void apply_locks(LockMask new_locks, double* loss_per_diff) noexcept;
   void update_loads() noexcept;
   void update_outputs() noexcept;
   double kinetic_energy() const noexcept;
-  /// Full-load torque at the transmission output for a transmission-output speed.
-  double engine_limit_Nm(double omega_out_radps) const noexcept;
 
   TruckParams truck_;
   Road road_;
@@ -216,9 +193,7 @@ class Plant {
   double t_ = 0.0, x_ = 0.0, v_ = 0.0, a_ = 0.0;
   double sin_a_ = 0.0, cos_a_ = 1.0;  ///< grade (0 when grade_on is false)
   double crr_ = 0.0;  ///< rolling-resistance coefficient under the wheels (last step)
-  std::array<double, kMaxWheels> F_{};              ///< tire forces (function of the state)
-  std::array<double, kMaxWheels> kappa_t_{};        ///< transient slip (deflection / sigma)
-  std::array<double, kMaxWheels> brake_prev_Nm_{};  ///< last brake torques (warm start)
+  std::array<double, kMaxWheels> F_{};
   std::array<double, kMaxWheels> Fz_{};
   std::array<double, kMaxWheels> wheel_offset_m_{};
   std::array<double, kMaxWheels> fz_static_N_{};     ///< static normal load per wheel
@@ -233,20 +208,6 @@ class Plant {
   ClutchEventLog log_;
   PlantOutputs out_;
   long long steps_ = 0;
-  bool fixed_6x4_ = false;  ///< 7 shafts, 4 wheels, 3 differentials: the unrolled step
-  // Step constants precomputed at construction (fewer divisions in the step).
-  double inv_h_ = 1.0;
-  double h_per_m_ = 0.0;            ///< h / m
-  double grade_force_N_ = 0.0;      ///< m g sin(alpha), 0 when grade_on is false
-  double rolling_force_N_ = 0.0;    ///< m g cos(alpha), 0 when rolling resistance is off
-  double aero_coeff_ = 0.0;         ///< rho CdA / 2, 0 when aero is off
-  double crr_per_loose_ = 0.0;      ///< (c_gravel - c_paved) / n_wheels
-  double inv_sigma_ = 0.0;          ///< 1 / relaxation length
-  double rpm_per_radps_out_ = 0.0;  ///< engine rpm per transmission-output rad/s
-  /// Full-load curve at the transmission output: breakpoints (rpm), values and slopes
-  /// (N m per rpm), already times i_g and the gearbox efficiency.
-  std::vector<double> curve_rpm_, curve_Nm_, curve_slope_;
-  mutable std::size_t curve_seg_ = 1;  ///< segment of the last lookup (search start)
 };
 
 }  // namespace difflock::plant

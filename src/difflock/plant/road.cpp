@@ -93,14 +93,9 @@ double FrictionMap::mu_at(double d) const noexcept {
   if (d >= d_m.back()) return mu.back();
   std::size_t i;
   if (uniform) {
-    // One multiplication instead of two divisions (the plant reads this every step).
-    const double inv = inv_spacing_per_m > 0.0
-                           ? inv_spacing_per_m
-                           : static_cast<double>(n - 1) / (d_m.back() - d_m.front());
-    const double u = (d - d_m.front()) * inv;
-    i = static_cast<std::size_t>(u);
+    const double step = (d_m.back() - d_m.front()) / static_cast<double>(n - 1);
+    i = static_cast<std::size_t>((d - d_m.front()) / step);
     if (i >= n - 1) i = n - 2;
-    return mu[i] + (u - static_cast<double>(i)) * (mu[i + 1] - mu[i]);
   } else {
     i = static_cast<std::size_t>(std::upper_bound(d_m.begin(), d_m.end(), d) - d_m.begin()) - 1;
   }
@@ -236,11 +231,18 @@ Road::Road(const RoadParams& p, const std::filesystem::path& base_dir) : params_
   } else {
     throw InputError({"", 0, "road.type"}, "unknown road type '" + p.type + "'");
   }
-  for (FrictionMap& m : maps_) {
-    if (m.uniform && m.d_m.size() >= 2) {
-      m.inv_spacing_per_m = static_cast<double>(m.d_m.size() - 1) / (m.d_m.back() - m.d_m.front());
-    }
-  }
+}
+
+TrackPoint Road::at(double d_m, Track track) const noexcept {
+  const int k = static_cast<int>(track);
+  const Surface& s = d_m < start_m_ ? approach_ : shape_[k];
+  TrackPoint tp;
+  tp.mu = d_m < start_m_ ? approach_.mu_peak : maps_[k].mu_at(d_m);
+  tp.B = s.B;
+  tp.C = s.C;
+  tp.E = s.E;
+  tp.loose = s.loose;
+  return tp;
 }
 
 }  // namespace difflock::plant

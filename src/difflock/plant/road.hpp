@@ -69,9 +69,6 @@ struct FrictionMap {
   std::vector<double> d_m;  ///< strictly increasing road distance
   std::vector<double> mu;   ///< peak friction at d_m
   bool uniform = false;     ///< d_m evenly spaced (fast lookup)
-  /// Uniform maps: samples per metre, (n - 1) / (d_back - d_front), cached by Road (0: the
-  /// lookup computes it).
-  double inv_spacing_per_m = 0.0;
   double mu_at(double d) const noexcept;
 };
 
@@ -85,12 +82,7 @@ class Road {
   double grade_rad() const noexcept { return grade_rad_; }
   double start_m() const noexcept { return start_m_; }
   /// Friction at road distance `d_m` on `track`. Allocation-free.
-  TrackPoint at(double d_m, Track track) const noexcept {
-    const int k = static_cast<int>(track);
-    const bool approach = d_m < start_m_;
-    const Surface& s = approach ? approach_ : shape_[k];
-    return {approach ? approach_.mu_peak : maps_[k].mu_at(d_m), s.B, s.C, s.E, s.loose};
-  }
+  TrackPoint at(double d_m, Track track) const noexcept;
   const FrictionMap& map(Track track) const noexcept { return maps_[static_cast<int>(track)]; }
   const RoadParams& params() const noexcept { return params_; }
 

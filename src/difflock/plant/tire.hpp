@@ -5,10 +5,8 @@
 //
 // with the shape (B, C, E) of a surface and its peak friction mu_peak (the MathWorks
 // "Tire-Road Interaction (Magic Formula)" typical values give D = mu_peak). The slip is
-// the transient slip k' of the relaxation-length model (Pacejka's transient slip: the
-// contact-patch deflection u = sigma k' obeys du/dt = (r w - v) - |v| u / sigma), so in a
-// steady state k' = (r w - v) / |v| and at standstill the tire is a spring, with the
-// low-speed damping below.
+// regularized at low speed, k = (r w - v) / max(|v|, v_min), and the force follows the
+// steady-state value with the relaxation-length lag tau = sigma / max(|v|, v_min).
 
 #include <cmath>
 #include <string>
@@ -50,25 +48,6 @@ inline double tire_force_N(const Surface& s, double mu, double Fz_N, double kapp
 /// Regularized slip (r w - v) / max(|v|, v_min).
 inline double slip_ratio(double omega_radps, double r_m, double v_mps, double v_min_mps) noexcept {
   return (r_m * omega_radps - v_mps) / std::fmax(std::fabs(v_mps), v_min_mps);
-}
-
-/// Low-speed damping of the transient-slip tire (Pacejka, Tire and Vehicle Dynamics, the
-/// low-speed correction of the transient slip model): at standstill the deflection state is
-/// an undamped spring (stiffness B C mu Fz / sigma), so the slip seen by the Magic Formula
-/// gets a damper term k_eff = k' + fade(|v|) c vs with the slip velocity vs = r w - v.
-/// c = 2 zeta / sqrt(sigma B C mu g) [s/m] damps a wheel's share of the vehicle mass on its
-/// tire spring with the ratio zeta (the share m_i = Fz_i / g cancels).
-inline constexpr double kLowSpeedDampingRatio = 1.5;
-inline double low_speed_damping_s(double B, double C, double mu, double sigma_m,
-                                  double g_mps2) noexcept {
-  const double k = B * C * mu;
-  return k > 0.0 ? 2.0 * kLowSpeedDampingRatio / std::sqrt(sigma_m * k * g_mps2) : 0.0;
-}
-/// C1 fade of the low-speed damping: 1 at standstill, 0 from |v| >= v_low on (smoothstep).
-inline double low_speed_fade(double v_abs_mps, double v_low_mps) noexcept {
-  if (!(v_abs_mps < v_low_mps)) return 0.0;
-  const double x = v_abs_mps / v_low_mps;
-  return 1.0 - x * x * (3.0 - 2.0 * x);
 }
 
 /// Slip in [0, kappa_peak] at which the steady force equals `fraction` (0..1) of the peak;

@@ -51,8 +51,8 @@ struct TruckParams {
   double brake_dead_time_s = 0.010;
   double brake_lag_s = 0.030;
   double brake_rate_limit_Nm_per_s = 200000.0;
-  /// Unused since the plant's brakes are Coulomb friction with stick (kept so existing truck
-  /// files load; formerly the speed below which the brake torque faded to zero).
+  /// Below this wheel speed the brake torque fades linearly to zero so a brake can
+  /// never reverse a wheel (Coulomb friction regularized; see Plant).
   double brake_zero_speed_radps = 0.5;
 
   // Resistances.
@@ -63,8 +63,8 @@ struct TruckParams {
   double gravity_mps2 = 9.81;
 
   // Tires.
-  double relaxation_length_m = 0.6;  ///< sigma of the transient slip (relaxation length)
-  double slip_min_speed_mps = 0.5;   ///< v_low: below it the low-speed tire damping acts
+  double relaxation_length_m = 0.6;  ///< sigma: force lag time constant sigma/max(|v|, v_min)
+  double slip_min_speed_mps = 0.5;   ///< v_min of the slip and relaxation regularization
 
   friend bool operator==(const TruckParams&, const TruckParams&) = default;
 
