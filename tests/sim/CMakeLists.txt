@@ -7,3 +7,4 @@ difflock_add_test(NAME test_sim_scenarios
 difflock_add_test(NAME test_simulate_cli SOURCES test_simulate_cli.cpp)
 add_dependencies(test_simulate_cli difflock_cli)
 difflock_add_test(NAME test_sim_control SOURCES test_closed_loop_control.cpp LIBS difflock::sim)
+difflock_add_test(NAME test_sim_acceptance SOURCES test_closed_loop_acceptance.cpp LIBS difflock::sim)
