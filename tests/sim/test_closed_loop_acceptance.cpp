@@ -296,9 +296,9 @@ TEST(ClosedLoopAcceptanceEngine, LimitOnlyNeverExceedsTheDriver) {
 // against the truth over the window, and the time the estimate needs after the IA-lock
 // jump to come within kConvergeTol_N of the truth and stay there for 0.2 s.
 TEST(ClosedLoopAcceptanceEstimator, TracksTheTransformedForces) {
-  // Bounds with margin over the measured values (main 8d46b6d: RMS avg 768 N, ia 1319 N,
-  // iw_front ~1.5 kN, iw_rear ~1.4 kN; convergence 0.18 s).
-  constexpr double kRmsBound_N[4] = {1200.0, 2000.0, 2500.0, 2500.0};
+  // Bounds with a margin of about 1.5 over the measured values (main 8d46b6d: RMS avg
+  // 768 N, ia 1319 N, iw_front 976 N, iw_rear 1422 N; convergence 0.18 s).
+  constexpr double kRmsBound_N[4] = {1200.0, 2000.0, 1500.0, 2200.0};
   constexpr double kConvergeTol_N = 1000.0;
   constexpr double kStay_s = 0.2;
   constexpr double kConvergeBound_s = 0.3;
