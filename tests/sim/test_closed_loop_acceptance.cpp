@@ -79,24 +79,14 @@ double true_speed_difference(const sim::Trace& tr, std::size_t row, int diff) {
   return w(3) - w(4);
 }
 
-// The cases that lock all three with the representative tunings.
+// Every controller on split-mu and on gravel with three road seeds (issue 5 acceptance).
+// With the transient-slip tire of branch 'plant' (not merged) 7 of the 9 gravel cases did
+// not lock; with the plant on main all 9 do, which this test keeps true.
 const Case kCases[] = {
     {"split-mu", "lqr", 0, 0}, {"split-mu", "mpc", 0, 0}, {"split-mu", "smc", 0, 0},
-    {"gravel", "lqr", 1, 2},   {"gravel", "mpc", 1, 2},
-};
-// Gravel cases that do NOT lock all three with the representative tunings (measured on
-// main 8d46b6d; left out, not loosened; run them with --gtest_also_run_disabled_tests):
-//   lqr seeds 3-4: stopped (IA 10.41 s, IW front 11.49 s, IW rear never)
-//   lqr seeds 5-6: stopped (IA 9.17 s only)
-//   mpc seeds 3-4: stopped (no lock)
-//   mpc seeds 5-6: aborted:timeout (IA 7.919 s only)
-//   smc seeds 1-2: stopped (IA 14.84 s only)   (the default gravel seeds)
-//   smc seeds 3-4: stopped (IA 11.55 s only)
-//   smc seeds 5-6: aborted:timeout (IA 13.405 s only)
-const Case kFailingCases[] = {
-    {"gravel", "lqr", 3, 4}, {"gravel", "lqr", 5, 6}, {"gravel", "mpc", 3, 4},
-    {"gravel", "mpc", 5, 6}, {"gravel", "smc", 1, 2}, {"gravel", "smc", 3, 4},
-    {"gravel", "smc", 5, 6},
+    {"gravel", "lqr", 1, 2},   {"gravel", "lqr", 3, 4},   {"gravel", "lqr", 5, 6},
+    {"gravel", "mpc", 1, 2},   {"gravel", "mpc", 3, 4},   {"gravel", "mpc", 5, 6},
+    {"gravel", "smc", 1, 2},   {"gravel", "smc", 3, 4},   {"gravel", "smc", 5, 6},
 };
 
 class ClosedLoopAcceptance : public ::testing::TestWithParam<Case> {};
@@ -167,8 +157,6 @@ TEST_P(ClosedLoopAcceptance, LocksAllThreeWithinLimits) {
 
 INSTANTIATE_TEST_SUITE_P(Representative, ClosedLoopAcceptance, ::testing::ValuesIn(kCases),
                          case_name);
-INSTANTIATE_TEST_SUITE_P(DISABLED_GravelNotLocking, ClosedLoopAcceptance,
-                         ::testing::ValuesIn(kFailingCases), case_name);
 
 // 3. From the plant's clutch event log: every engagement happened inside the window and the
 // window had been held for t_engage before it (checked on the true wheel speeds of every
@@ -205,7 +193,8 @@ TEST_P(ClosedLoopAcceptanceClutch, NoEngagementOutsideTheWindow) {
       int rows_checked = 0;
       for (std::size_t row = 0; row < row_e; ++row) {
         const double t = tr.at(row, 0);
-        if (t < t_e - t_engage + 2.0 * h || t > t_e - 2.0 * h) continue;
+        // Half-step margins: the plant's time accumulates rounding (t = 2.2699999...).
+        if (t <= t_e - t_engage + 1.5 * h || t >= t_e - 1.5 * h) continue;
         const double dw = std::abs(true_speed_difference(tr, row, d));
         ++rows_checked;
         EXPECT_TRUE(dw > lb && dw < ub) << label(c) << " " << kDiffs[d] << " t=" << t
@@ -240,12 +229,7 @@ TEST_P(ClosedLoopAcceptanceClutch, NoEngagementOutsideTheWindow) {
             << " events past its capacity)\n";
 }
 
-INSTANTIATE_TEST_SUITE_P(Representative, ClosedLoopAcceptanceClutch,
-                         ::testing::Values(Case{"split-mu", "lqr", 0, 0},
-                                           Case{"split-mu", "mpc", 0, 0},
-                                           Case{"split-mu", "smc", 0, 0},
-                                           Case{"gravel", "lqr", 1, 2},
-                                           Case{"gravel", "mpc", 1, 2}),
+INSTANTIATE_TEST_SUITE_P(Representative, ClosedLoopAcceptanceClutch, ::testing::ValuesIn(kCases),
                          case_name);
 
 // 4. Engine modes with the SMC on split-mu (thesis section 5.7).
