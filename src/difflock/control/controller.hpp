@@ -22,6 +22,7 @@
 #include "difflock/control/ecu_io.hpp"
 #include "difflock/control/tuning.hpp"
 #include "difflock/estimation/model.hpp"
+#include "difflock/linalg/box_qp.hpp"
 
 namespace difflock::control {
 
@@ -78,5 +79,11 @@ bool problem_ok(const ControlProblem<N>& p) noexcept {
 /// The safe output: each request at the bound nearest zero (brakes released, engine at
 /// its floor); zero where the bounds themselves are unusable.
 void safe_output(const Vec5& u_min, const Vec5& u_max, Vec5& u) noexcept;
+
+/// The output of a QP-based controller (MPC, SMC): the QP's point when it is usable
+/// (optimal, or feasible at the iteration cap: qp_max_iterations), the safe output with
+/// qp_failed when the QP was not convex or its input was bad.
+StepInfo output_from_qp(const linalg::BoxQpResult<kInputs>& res, const Vec5& u_min,
+                        const Vec5& u_max, Vec5& u) noexcept;
 
 }  // namespace difflock::control

@@ -42,18 +42,7 @@ StepInfo SmcController::run(const ControlProblem<N>& p, const Config<N>& c, Vec5
     rhs(i) += c.k(i) * std::clamp(s, -1.0, 1.0);
   }
   const Vec5 f = c.M * rhs;
-  const auto& res = qp_.solve(c.H, f, p.u_min, p.u_max);
-  info.qp_iterations = res.iterations;
-  if (res.status == linalg::BoxQpStatus::not_convex ||
-      res.status == linalg::BoxQpStatus::bad_input) {
-    safe_output(p.u_min, p.u_max, u);
-    info.status = ControllerStatus::qp_failed;
-    return info;
-  }
-  u = res.x;
-  info.status = res.status == linalg::BoxQpStatus::optimal ? ControllerStatus::ok
-                                                           : ControllerStatus::qp_max_iterations;
-  return info;
+  return output_from_qp(qp_.solve(c.H, f, p.u_min, p.u_max), p.u_min, p.u_max, u);
 }
 
 StepInfo SmcController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
