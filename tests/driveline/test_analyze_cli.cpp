@@ -2,6 +2,7 @@
 // the numbers against the library (and, for coupling, the closed forms).
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <sys/wait.h>
 #include <algorithm>
@@ -22,7 +23,10 @@ struct CliRun {
 
 const std::filesystem::path& scratch() {
   static const std::filesystem::path dir = [] {
-    auto d = std::filesystem::path(DIFFLOCK_BINARY_DIR) / "test_scratch" / "analyze_cli";
+    // One directory per process: CTest runs the tests of this file in parallel processes,
+    // which would otherwise overwrite each other's stderr.txt.
+    auto d = std::filesystem::path(DIFFLOCK_BINARY_DIR) / "test_scratch" /
+             ("analyze_cli-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     return d;
   }();
