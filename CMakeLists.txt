@@ -17,6 +17,7 @@ set(DIFFLOCK_SANITIZE "" CACHE STRING
     "Comma-separated -fsanitize= list for the whole build, e.g. address,undefined")
 option(DIFFLOCK_CHECK_INVARIANTS
        "Check run-time invariants on every tick even when NDEBUG is set" OFF)
+option(DIFFLOCK_PCH "Precompile Eigen and GoogleTest headers (cuts the build time)" ON)
 option(DIFFLOCK_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

@@ -12,6 +12,40 @@ function(difflock_warnings target)
   endif()
 endfunction()
 
+# Precompiled header for tests (option DIFFLOCK_PCH). Parsing Eigen and GoogleTest costs
+# about 3 s in every test translation unit, a third of a clean build on 2 cores. One carrier
+# target owns the PCH and every test reuses it (same code-generation flags: no -fPIC).
+# Not used for the library modules: with a PCH, GCC 12 reports its known false positives
+# inside inlined libstdc++ string code (-Wstringop-overflow, -Warray-bounds; GCC bug 105329
+# family) as if they were project code, and -Werror turns them into errors.
+# A source that includes difflock/test/eigen_no_malloc.hpp must see Eigen after its
+# EIGEN_RUNTIME_NO_MALLOC, so it is compiled without the PCH (detected here).
+set(DIFFLOCK_PCH_TEST_HEADERS <Eigen/Dense> <gtest/gtest.h>)
+function(difflock_use_test_pch target)
+  if(NOT DIFFLOCK_PCH)
+    return()
+  endif()
+  if(NOT TARGET difflock_pch_test)
+    set(src ${PROJECT_BINARY_DIR}/pch/difflock_pch_test.cpp)
+    if(NOT EXISTS ${src})
+      file(WRITE ${src} "// Carrier of the tests' precompiled header; intentionally empty.\n")
+    endif()
+    add_library(difflock_pch_test OBJECT ${src})
+    target_link_libraries(difflock_pch_test PRIVATE Eigen3::Eigen GTest::gtest)
+    target_compile_features(difflock_pch_test PRIVATE cxx_std_20)
+    difflock_warnings(difflock_pch_test)
+    target_precompile_headers(difflock_pch_test PRIVATE ${DIFFLOCK_PCH_TEST_HEADERS})
+  endif()
+  target_precompile_headers(${target} REUSE_FROM difflock_pch_test)
+  foreach(source ${ARGN})
+    get_filename_component(path ${source} ABSOLUTE)
+    file(STRINGS ${path} no_malloc REGEX "eigen_no_malloc\\.hpp")
+    if(no_malloc)
+      set_source_files_properties(${source} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    endif()
+  endforeach()
+endfunction()
+
 # difflock_add_module(NAME <name> SOURCES <cpp...> [DEPS <targets...>])
 # Creates the static library difflock_<name> (alias difflock::<name>) with the project's
 # src/ folder as include root, so headers read as "difflock/<name>/x.hpp". Headers live
@@ -47,6 +81,7 @@ function(difflock_add_test)
   target_compile_definitions(${T_NAME} PRIVATE
     DIFFLOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DIFFLOCK_BINARY_DIR="${PROJECT_BINARY_DIR}")
   difflock_warnings(${T_NAME})
+  difflock_use_test_pch(${T_NAME} ${T_SOURCES})
   gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 

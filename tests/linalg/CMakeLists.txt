@@ -1,8 +1,9 @@
 difflock_add_test(NAME test_box_qp SOURCES test_box_qp.cpp LIBS difflock::linalg)
-# The brute-force oracle instantiates the solver and the 3^n enumeration for seven sizes;
-# at -O3 GCC needs minutes for this one file. -O1 keeps the test fast enough to run and the
-# build within CI's budget; the solver's speed is measured by bench/linalg, not here.
-set_source_files_properties(test_box_qp.cpp PROPERTIES COMPILE_OPTIONS "-O1")
+# The test instantiates the solver for seven sizes; at -O3 GCC needs minutes for this one
+# file. -O1 keeps it fast to build and to run; the solver's speed is measured by
+# bench/linalg, not here. (A different -O than the precompiled header's: no PCH for it.)
+set_source_files_properties(test_box_qp.cpp PROPERTIES COMPILE_OPTIONS "-O1"
+                            SKIP_PRECOMPILE_HEADERS ON)
 difflock_add_test(NAME test_box_qp_alloc SOURCES test_box_qp_alloc.cpp
                   LIBS difflock::linalg difflock::test_support)
 # Reference data: scipy's solve_continuous_are, written by gen_care_reference.py (committed).
