@@ -1,29 +1,25 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (clang-14, ASan+UBSan, invariants on) in build-fuzz/ and
-# runs each for SECONDS (default 20) on its committed corpus fuzz/corpus/<target>/.
+# Builds the libFuzzer targets in the check build (build-check/: clang-14, ASan+UBSan,
+# invariants on; scripts/lib/check_build.sh, shared with scripts/sanitize.sh) and runs each
+# for SECONDS (default 20) on its committed corpus fuzz/corpus/<target>/.
 #   bash scripts/fuzz.sh            # 20 s per target (CI)
 #   bash scripts/fuzz.sh 300        # 5 min per target
 #   TARGETS="fuzz_mu_map" bash scripts/fuzz.sh 60
-# New interesting inputs go to build-fuzz/corpus-new/<target>/ (not the committed corpus);
-# a crash leaves build-fuzz/artifacts/<target>/crash-* and fails the script. To keep an
+# New interesting inputs go to build-check/corpus-new/<target>/ (not the committed corpus);
+# a crash leaves build-check/artifacts/<target>/crash-* and fails the script. To keep an
 # input as a regression case, copy it into fuzz/corpus/<target>/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds=${1:-20}
-build_dir=${BUILD_DIR:-build-fuzz}
+source scripts/lib/check_build.sh
+build_dir=$check_build_dir
 jobs=${JOBS:-$(nproc)}
 
 if [ "${SKIP_SETUP:-0}" != 1 ]; then
   SETUP_PACKAGES_ONLY=1 bash scripts/setup.sh
 fi
-
-cmake -S . -B "$build_dir" -G Ninja \
-  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
-  -DDIFFLOCK_BUILD_FUZZERS=ON -DDIFFLOCK_SANITIZE=address,undefined \
-  -DDIFFLOCK_CHECK_INVARIANTS=ON -DDIFFLOCK_BUILD_TESTS=OFF -DDIFFLOCK_BUILD_BENCH=OFF \
-  ${CMAKE_ARGS:-}
+check_build_configure
 
 all_targets=(fuzz_config fuzz_mu_map fuzz_ecu_tick)
 known=$(ninja -C "$build_dir" -t targets all)
@@ -35,8 +31,6 @@ done
 [ ${#targets[@]} -gt 0 ] || { echo "fuzz: no fuzz targets configured" >&2; exit 1; }
 cmake --build "$build_dir" --parallel "$jobs" --target "${targets[@]}"
 
-export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:${ASAN_OPTIONS:-}"
-export UBSAN_OPTIONS="halt_on_error=1:abort_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
 status=0
 for t in "${targets[@]}"; do
   corpus=fuzz/corpus/$t

@@ -2,10 +2,9 @@
 # Installs what the tests need, builds, and runs the whole test suite with CTest.
 #   bash scripts/test.sh                     # what CI runs (.ci/run)
 #   CTEST_ARGS="-R Plant" bash scripts/test.sh
-# The seeded soak (label soak, ~1 min on 2 cores: scripts/soak.sh) and the sanitizer and
-# fuzz builds (scripts/sanitize.sh, scripts/fuzz.sh) are separate commands: each is a
-# second full build, which does not fit CI's 15-minute budget on 2 cores together with
-# this one.
+# The seeded soak (label soak, ~1 min on 2 cores) is scripts/soak.sh. The sanitizer suite
+# and the fuzzers (scripts/sanitize.sh, scripts/fuzz.sh) are a second build, which CI runs
+# after this one (.ci/run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${CI:-}" = true ]; then
