@@ -12,10 +12,15 @@ using namespace difflock::control;
 
 namespace {
 
-EcuDesign design_for(ControllerKind k, EngineMode mode = EngineMode::free) {
+// The inputs below are open loop: nothing answers the commands (the delivered engine
+// torque stays at 1800 N m, the wheels ignore the brakes), which the actuator monitor
+// rightly reports as an actuator fault. Tests of the supervisor/controller path turn it off;
+// TickWithActuatorMonitorIsAllocationFree keeps it on.
+EcuDesign design_for(ControllerKind k, EngineMode mode = EngineMode::free, bool monitor = false) {
   EcuDesign d;
   d.config.controller = k;
   d.config.engine.mode = mode;
+  d.monitor.enabled = monitor;
   return d;
 }
 
@@ -174,6 +179,38 @@ TEST(Ecu, TickIsAllocationFree) {
     ecu.tick(spin_input(5.0), out);
     EXPECT_EQ(counter.count(), 0) << to_string(k);
     EXPECT_EQ(out.phase, Phase::sync_ia);
+  }
+}
+
+// The actuator monitor's path (predictions, window fill, slope, abort) allocates nothing;
+// on these open-loop inputs (wheels ignoring the commanded brakes, engine ignoring its
+// request) it aborts with actuator_fault, and the abort releases the brakes at once.
+TEST(Ecu, TickWithActuatorMonitorIsAllocationFree) {
+  for (ControllerKind k : {ControllerKind::lqr, ControllerKind::mpc, ControllerKind::smc}) {
+    Ecu ecu(design_for(k, EngineMode::free, true));
+    EcuOutput out;
+    difflock::test::AllocationCounter counter;
+    int ticks = 0;
+    for (; ticks < 300 && out.phase != Phase::aborted; ++ticks)
+      ecu.tick(spin_input(0.01 * ticks), out);
+    EcuInput in = spin_input(0.01 * ticks);
+    in.wheel_speed_radps[1] = std::nan("");
+    ecu.tick(in, out);
+    ecu.reset();
+    for (int i = 0; i < 60; ++i) {
+      EcuInput healthy = spin_input(0.01 * i, 0.0);
+      healthy.wheel_speed_radps[2] += i % 2 == 0 ? 5.0 : 0.0;  // jumps: window restarts
+      ecu.tick(healthy, out);
+    }
+    EXPECT_EQ(counter.count(), 0) << to_string(k);
+    ecu.reset();
+    for (int i = 0; i < 300 && out.phase != Phase::aborted; ++i)
+      ecu.tick(spin_input(0.01 * i), out);
+    EXPECT_EQ(out.phase, Phase::aborted) << to_string(k);
+    EXPECT_EQ(out.abort_reason, AbortReason::actuator_fault) << to_string(k);
+    EXPECT_FALSE(out.engine_override);
+    for (double b : out.brake_request_Nm)
+      EXPECT_EQ(b, 0.0);
   }
 }
 

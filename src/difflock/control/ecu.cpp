@@ -19,7 +19,8 @@ Ecu::Ecu(const EcuDesign& design)
       locked_(ecu_model(design.vehicle, true)),
       estimator_(open_, locked_, design.vehicle, design.estimator, design.Ts_s),
       supervisor_(design.config.supervisor, design.vehicle.wheel_radius_m),
-      controller_(make_controller(design.config, open_, locked_, design.Ts_s)) {}
+      controller_(make_controller(design.config, open_, locked_, design.Ts_s)),
+      monitor_(design.monitor, open_, locked_, design.vehicle, design.Ts_s) {}
 
 std::unique_ptr<Ecu> make_ecu(const EcuDesign& design) {
   return std::make_unique<Ecu>(design);
@@ -29,6 +30,8 @@ void Ecu::reset() noexcept {
   estimator_.reset();
   supervisor_.reset();
   if (controller_) controller_->reset();
+  monitor_.reset();
+  last_engine_request_Nm_ = 0.0;
   last_brakes_.setZero();
   last_override_ = false;
   diag_ = EcuDiagnostics{};
@@ -89,6 +92,13 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
   supervisor_.step(sin, sup);
   if (sup.controlling && !estimator_.initialized())
     supervisor_.abort(AbortReason::wheel_speed_fault, sin, sup);
+  std::array<double, kDrivenWheels> last_brake_requests{};
+  for (int i = 0; i < kDrivenWheels; ++i)
+    last_brake_requests[static_cast<std::size_t>(i)] = last_brakes_(i + 1);
+  if (monitor_.update(in, last_engine_request_Nm_, last_brake_requests) != ActuatorFault::none &&
+      sup.phase != Phase::done && sup.phase != Phase::aborted) {
+    supervisor_.abort(AbortReason::actuator_fault, sin, sup);
+  }
 
   // 3. Controller.
   Vec5 lo, hi;
@@ -143,6 +153,7 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
   for (int i = 1; i < kInputs; ++i)
     last_brakes_(i) = out.brake_request_Nm[static_cast<std::size_t>(i - 1)];
   last_override_ = override_now;
+  last_engine_request_Nm_ = out.engine_request_Nm;
 
   // Diagnostics.
   for (int i = 0; i < 4; ++i) {
@@ -165,6 +176,8 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
   diag_.estimate_held = est_status == estimation::EstimatorStatus::held;
   diag_.ia_locked_model = est.ia_locked;
   diag_.t_active_s = sup.t_active_s;
+  diag_.act_engine_residual_Nm = monitor_.engine_residual_Nm();
+  diag_.act_brake_residual_Nm = monitor_.brake_statistic_Nm();
 }
 
 }  // namespace difflock::control

@@ -15,7 +15,10 @@
 // One tick:
 //  1. estimator update with y = [ω_1..ω_4, v], u_applied = [delivered engine torque,
 //     brake requests of the previous tick (0 when not overriding)], grade, IA switch;
-//  2. supervisor step (activation, phase, lock requests, references, faults);
+//  2. supervisor step (activation, phase, lock requests, references, faults), then the
+//     actuator monitor (actuator_monitor.hpp) on the torques commanded at the previous tick:
+//     an engine not following its request or wheels not responding to the commanded brake
+//     torques abort with AbortReason::actuator_fault (not once done: the locks are in);
 //  3. while synchronizing: limits from the engine mode, controller step on the model of the
 //     current IA configuration; a controller failure aborts (AbortReason::controller_fault);
 //  4. output: engine_override and the requests while synchronizing; otherwise the driver's
@@ -26,6 +29,7 @@
 
 #include <memory>
 
+#include "difflock/control/actuator_monitor.hpp"
 #include "difflock/control/controller.hpp"
 #include "difflock/control/ecu_io.hpp"
 #include "difflock/control/supervisor.hpp"
@@ -41,6 +45,7 @@ struct EcuDesign {
   double Ts_s = 0.01;  ///< ECU period
   ControlConfig config;
   estimation::EstimatorTuning estimator;
+  ActuatorMonitorConfig monitor;  ///< nominal actuator response and fault thresholds
 };
 
 /// Builds the transformed models used by the ECU (6x4 open and IA locked).
@@ -61,6 +66,7 @@ class Ecu {
   const EcuDesign& design() const noexcept { return design_; }
   const estimation::TireForceEstimator& estimator() const noexcept { return estimator_; }
   const SyncController* controller() const noexcept { return controller_.get(); }
+  const ActuatorMonitor& actuator_monitor() const noexcept { return monitor_; }
 
  private:
   void limits(const EcuInput& in, double hold_Nm, Vec5& lo, Vec5& hi) const noexcept;
@@ -70,6 +76,8 @@ class Ecu {
   estimation::TireForceEstimator estimator_;
   Supervisor supervisor_;
   std::unique_ptr<SyncController> controller_;
+  ActuatorMonitor monitor_;
+  double last_engine_request_Nm_ = 0.0;
   Vec5 last_brakes_ = Vec5::Zero();  // index 0 unused
   bool last_override_ = false;
   EcuDiagnostics diag_;

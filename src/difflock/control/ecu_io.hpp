@@ -86,10 +86,12 @@ struct EcuDiagnostics {
   std::array<double, 5> u_max{};
   std::array<double, 5> u_request{};  ///< the controller's answer (0 when idle)
   ControllerStatus controller_status = ControllerStatus::idle;
-  int qp_iterations = 0;         ///< QP iterations this tick (MPC/SMC/LQR ff)
-  bool estimate_held = false;    ///< estimator skipped a non-finite sample
-  bool ia_locked_model = false;  ///< the IA-locked model is in use
-  double t_active_s = 0.0;       ///< time since activation (0 while inactive)
+  int qp_iterations = 0;                ///< QP iterations this tick (MPC/SMC/LQR ff)
+  bool estimate_held = false;           ///< estimator skipped a non-finite sample
+  bool ia_locked_model = false;         ///< the IA-locked model is in use
+  double t_active_s = 0.0;              ///< time since activation (0 while inactive)
+  double act_engine_residual_Nm = 0.0;  ///< actuator monitor: delivered − predicted T_e
+  double act_brake_residual_Nm = 0.0;   ///< actuator monitor: ΔT − baseline (brakes)
 };
 
 }  // namespace difflock::control

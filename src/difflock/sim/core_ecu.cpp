@@ -22,6 +22,8 @@ std::vector<std::string> CoreEcu::diagnostic_names() const {
   n.push_back("ctl_status");
   n.push_back("ctl_qp_iterations");
   n.push_back("ctl_estimate_held");
+  n.push_back("ctl_act_engine_residual_Nm");
+  n.push_back("ctl_act_brake_residual_Nm");
   return n;
 }
 
@@ -42,6 +44,8 @@ void CoreEcu::diagnostics(std::span<double> out) const noexcept {
   out[i++] = static_cast<double>(static_cast<int>(d.controller_status));
   out[i++] = static_cast<double>(d.qp_iterations);
   out[i++] = d.estimate_held ? 1.0 : 0.0;
+  out[i++] = d.act_engine_residual_Nm;
+  out[i++] = d.act_brake_residual_Nm;
 }
 
 std::unique_ptr<EcuController> CoreEcuFactory::create() const {

@@ -69,6 +69,8 @@ class FaultyPlant final : public PlantModel {
   const PlantTruth& truth() const noexcept override { return inner_->truth(); }
   void sense(control::EcuInput& in) noexcept override;
   double driver_request(double dt_s) noexcept override { return inner_->driver_request(dt_s); }
+  /// The healthy world inside (e.g. to read a TruckWorld's clutch log).
+  const PlantModel& healthy() const noexcept { return *inner_; }
 
  private:
   std::unique_ptr<PlantModel> inner_;

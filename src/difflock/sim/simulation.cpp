@@ -59,6 +59,11 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& r
   design.vehicle.gravity_mps2 = t.gravity_mps2;
   design.vehicle.brake_capacity_Nm = t.brake_capacity_Nm;
   design.Ts_s = sim.ecu_period_s;
+  // The ECU knows its actuators' nominal response (for the actuator monitor).
+  design.monitor.engine_dead_time_s = t.engine_dead_time_s;
+  design.monitor.engine_lag_s = t.engine_lag_s;
+  design.monitor.brake_dead_time_s = t.brake_dead_time_s;
+  design.monitor.brake_lag_s = t.brake_lag_s;
   auto f = std::make_shared<CoreEcuFactory>(std::move(design));
   try {
     (void)f->create();  // design errors (Riccati, tunings) surface here, before any run

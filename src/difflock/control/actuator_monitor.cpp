@@ -1,0 +1,233 @@
+#include "difflock/control/actuator_monitor.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace difflock::control {
+
+namespace {
+
+/// Relative size below which a model coefficient counts as rounding (the derived model's
+/// zeros come out at 1e-16 relative).
+constexpr double kCouplingTol = 1e-9;
+
+/// Ticks of a duration, rounded to the nearest tick.
+int ticks_of(double t_s, double Ts_s) {
+  return static_cast<int>(std::lround(t_s / Ts_s));
+}
+
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("actuator monitor: ") + what);
+}
+
+}  // namespace
+
+ActuatorMonitor::ActuatorMonitor(const ActuatorMonitorConfig& config,
+                                 const estimation::TransformedModel& open,
+                                 const estimation::TransformedModel& locked,
+                                 const estimation::VehicleParams& vehicle, double Ts_s)
+    : cfg_(config), mass_kg_(vehicle.mass_kg), gravity_(vehicle.gravity_mps2), Ts_(Ts_s) {
+  require(std::isfinite(Ts_s) && Ts_s > 0.0, "Ts must be > 0");
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  const auto non_negative = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  require(non_negative(cfg_.engine_dead_time_s) && non_negative(cfg_.brake_dead_time_s),
+          "dead times must be >= 0");
+  require(non_negative(cfg_.engine_lag_s) && non_negative(cfg_.brake_lag_s), "lags must be >= 0");
+  require(positive(cfg_.engine_abs_tol_Nm) && non_negative(cfg_.engine_rel_tol) &&
+              positive(cfg_.engine_persist_s),
+          "engine tolerances and persistence must be > 0");
+  require(positive(cfg_.brake_extra_Nm) && positive(cfg_.brake_missing_Nm) &&
+              positive(cfg_.brake_persist_s) && non_negative(cfg_.brake_active_Nm) &&
+              positive(cfg_.baseline_tau_s) && non_negative(cfg_.baseline_max_Nm) &&
+              non_negative(cfg_.standstill_radps) && positive(cfg_.max_wheel_step_radps) &&
+              positive(cfg_.max_speed_step_mps),
+          "brake thresholds and persistence must be > 0");
+  delay_e_ = ticks_of(cfg_.engine_dead_time_s, Ts_s);
+  delay_b_ = ticks_of(cfg_.brake_dead_time_s, Ts_s);
+  require(delay_e_ <= kMaxDelay && delay_b_ <= kMaxDelay, "dead time too long");
+  window_ = ticks_of(cfg_.brake_window_s, Ts_s);
+  require(window_ >= 4 && window_ <= kMaxWindow, "brake window must be 4..128 ticks");
+  persist_e_ = std::max(1, ticks_of(cfg_.engine_persist_s, Ts_s));
+  persist_b_ = std::max(1, ticks_of(cfg_.brake_persist_s, Ts_s));
+  alpha_e_ = cfg_.engine_lag_s > 0.0 ? 1.0 - std::exp(-Ts_s / cfg_.engine_lag_s) : 1.0;
+  alpha_b_ = cfg_.brake_lag_s > 0.0 ? 1.0 - std::exp(-Ts_s / cfg_.brake_lag_s) : 1.0;
+  require(positive(mass_kg_) && positive(gravity_), "mass and gravity must be > 0");
+
+  const auto row_of = [](const estimation::TransformedModel& m) {
+    require(m.B_t.rows() >= 1 && m.B_t.cols() == estimation::kInputs && m.T.cols() == 4 &&
+                m.G_t.rows() >= 1 && m.G_t.cols() >= 1,
+            "model shapes");
+    Row r;
+    r.b_engine = m.B_t(0, 0);
+    r.b_brake = m.B_t(0, 1);
+    for (int i = 2; i < estimation::kInputs; ++i) {
+      require(std::abs(m.B_t(0, i) - r.b_brake) <= kCouplingTol * std::abs(r.b_brake),
+              "the average row must weigh every brake alike");
+    }
+    require(r.b_brake < 0.0, "brakes must slow the average wheel speed");
+    r.g_avg = m.G_t(0, 0);
+    for (int j = 1; j < m.G_t.cols(); ++j) {
+      require(std::abs(m.G_t(0, j)) <= kCouplingTol * std::abs(r.g_avg),
+              "the average row must see only F_avg");
+    }
+    r.t_avg = m.T.row(0).transpose();
+    return r;
+  };
+  open_ = row_of(open);
+  locked_ = row_of(locked);
+  reset();
+}
+
+void ActuatorMonitor::reset() noexcept {
+  primed_ = false;
+  fault_ = ActuatorFault::none;
+  engine_count_ = 0;
+  engine_residual_ = engine_threshold_ = 0.0;
+  baseline_ = 0.0;
+  peak_engine_ = peak_extra_ = peak_missing_ = 0.0;
+  line_pos_ = 0;
+  eng_pred_ = 0.0;
+  brk_pred_.fill(0.0);
+  restart_window();
+}
+
+void ActuatorMonitor::restart_window() noexcept {
+  s_ = 0.0;
+  ring_pos_ = 0;
+  ring_fill_ = 0;
+  brake_count_ = 0;
+  brake_residual_ = 0.0;
+  brake_stat_ = 0.0;
+}
+
+ActuatorFault ActuatorMonitor::update(
+    const EcuInput& in, double engine_request_Nm,
+    const std::array<double, kDrivenWheels>& brake_request_Nm) noexcept {
+  if (!cfg_.enabled || fault_ != ActuatorFault::none) return fault_;
+  bool finite = std::isfinite(in.speed_mps) && std::isfinite(in.engine_torque_Nm) &&
+                std::isfinite(in.engine_max_torque_Nm) && std::isfinite(in.grade_rad) &&
+                std::isfinite(engine_request_Nm);
+  for (int i = 0; i < kDrivenWheels; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    finite = finite && std::isfinite(in.wheel_speed_radps[k]) && std::isfinite(brake_request_Nm[k]);
+  }
+  if (!finite) {
+    // Nothing to compare; the supervisor owns non-finite signals. Start over when they
+    // return (the predictions restart from the measured engine torque).
+    primed_ = false;
+    engine_count_ = 0;
+    restart_window();
+    return fault_;
+  }
+  if (!primed_) {
+    // Steady state at the first sample: the engine delivers what it was last asked for,
+    // no brake is applied.
+    eng_pred_ = in.engine_torque_Nm;
+    eng_line_.fill(in.engine_torque_Nm);
+    for (auto& line : brk_line_)
+      line.fill(0.0);
+    brk_pred_.fill(0.0);
+    last_w_ = in.wheel_speed_radps;
+    last_v_ = in.speed_mps;
+    last_engine_Nm_ = in.engine_torque_Nm;
+    primed_ = true;
+    return fault_;
+  }
+
+  // Actuator predictions over the last period: the request of `delay` ticks before it.
+  line_pos_ = (line_pos_ + 1) % (kMaxDelay + 1);
+  const auto p = static_cast<std::size_t>(line_pos_);
+  eng_line_[p] = std::max(engine_request_Nm, 0.0);
+  const auto de =
+      static_cast<std::size_t>((line_pos_ - delay_e_ + kMaxDelay + 1) % (kMaxDelay + 1));
+  const auto db =
+      static_cast<std::size_t>((line_pos_ - delay_b_ + kMaxDelay + 1) % (kMaxDelay + 1));
+  eng_pred_ += alpha_e_ * (eng_line_[de] - eng_pred_);
+  double brake_sum_Nm = 0.0;
+  bool braked_standstill = false;
+  for (int i = 0; i < kDrivenWheels; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    brk_line_[k][p] = std::max(brake_request_Nm[k], 0.0);
+    const double before = brk_pred_[k];
+    brk_pred_[k] += alpha_b_ * (brk_line_[k][db] - brk_pred_[k]);
+    brake_sum_Nm += 0.5 * (before + brk_pred_[k]);
+    braked_standstill =
+        braked_standstill || (std::max(before, brk_pred_[k]) > cfg_.brake_active_Nm &&
+                              std::abs(in.wheel_speed_radps[k]) < cfg_.standstill_radps);
+  }
+
+  // 1. Engine.
+  const double predicted = std::min(eng_pred_, std::max(in.engine_max_torque_Nm, 0.0));
+  engine_residual_ = in.engine_torque_Nm - predicted;
+  engine_threshold_ =
+      cfg_.engine_abs_tol_Nm +
+      cfg_.engine_rel_tol * std::max(std::abs(predicted), std::abs(in.engine_torque_Nm));
+  const double engine_ratio = std::abs(engine_residual_) / engine_threshold_;
+  peak_engine_ = std::max(peak_engine_, engine_ratio);
+  engine_count_ = engine_ratio > 1.0 ? engine_count_ + 1 : 0;
+
+  // 2. Brakes: the average channel against the vehicle speed.
+  bool jump = false;
+  Eigen::Vector4d dw;
+  for (int i = 0; i < kDrivenWheels; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    dw(i) = in.wheel_speed_radps[k] - last_w_[k];
+    jump = jump || std::abs(dw(i)) > cfg_.max_wheel_step_radps;
+  }
+  const double dv = in.speed_mps - last_v_;
+  jump = jump || std::abs(dv) > cfg_.max_speed_step_mps;
+  last_w_ = in.wheel_speed_radps;
+  last_v_ = in.speed_mps;
+  if (jump || braked_standstill) {
+    restart_window();
+  } else {
+    const Row& r = in.lock_engaged[static_cast<std::size_t>(Diff::ia)] ? locked_ : open_;
+    const double c = r.g_avg * mass_kg_ / 4.0;
+    const double drive = r.b_engine * 0.5 * (in.engine_torque_Nm + last_engine_Nm_) +
+                         r.b_brake * brake_sum_Nm + c * gravity_ * std::sin(in.grade_rad);
+    s_ += r.t_avg.dot(dw) - c * dv - Ts_ * drive;
+    ring_[static_cast<std::size_t>(ring_pos_)] = s_;
+    ring_pos_ = (ring_pos_ + 1) % window_;
+    ring_fill_ = std::min(ring_fill_ + 1, window_);
+    if (ring_fill_ == window_) {
+      // Least-squares slope over the window; the oldest sample sits at ring_pos_.
+      const double n = static_cast<double>(window_);
+      const double j_mean = 0.5 * (n - 1.0);
+      double s_mean = 0.0;
+      for (int j = 0; j < window_; ++j)
+        s_mean += ring_[static_cast<std::size_t>(j)];
+      s_mean /= n;
+      double num = 0.0;
+      for (int j = 0; j < window_; ++j) {
+        const auto idx = static_cast<std::size_t>((ring_pos_ + j) % window_);
+        num += (static_cast<double>(j) - j_mean) * (ring_[idx] - s_mean);
+      }
+      const double slope = num / (n * (n * n - 1.0) / 12.0) / Ts_;
+      brake_residual_ = slope / r.b_brake;
+      const double d = brake_residual_ - baseline_;
+      brake_stat_ = d;
+      peak_extra_ = std::max(peak_extra_, d / cfg_.brake_extra_Nm);
+      peak_missing_ = std::max(peak_missing_, -d / cfg_.brake_missing_Nm);
+      const bool out = d > cfg_.brake_extra_Nm || -d > cfg_.brake_missing_Nm;
+      brake_count_ = out ? brake_count_ + 1 : 0;
+      // The resistances drift with speed and surface: learn them while no brake is asked
+      // for (then ΔT is the resistance plus any stuck-on brake, hence the bound).
+      if (!out && brake_sum_Nm < cfg_.brake_active_Nm) {
+        baseline_ += Ts_ / cfg_.baseline_tau_s * (brake_residual_ - baseline_);
+        baseline_ = std::clamp(baseline_, 0.0, cfg_.baseline_max_Nm);
+      }
+    }
+  }
+  last_engine_Nm_ = in.engine_torque_Nm;
+
+  if (engine_count_ >= persist_e_) {
+    fault_ = ActuatorFault::engine;
+  } else if (brake_count_ >= persist_b_) {
+    fault_ = ActuatorFault::brake;
+  }
+  return fault_;
+}
+
+}  // namespace difflock::control

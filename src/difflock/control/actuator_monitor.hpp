@@ -1,0 +1,165 @@
+#pragma once
+// Model-based actuator supervision (issue 7 item 2): is the engine delivering what was
+// requested, and do the wheels respond to the commanded brake torques? The ECU measures the
+// delivered engine torque but not the brake torques, so the brakes are judged from the
+// model. Run time: update() is noexcept, fixed-size and allocation-free.
+//
+// 1. Engine (EngineCheck): the delivered transmission-output torque T_e (EcuInput::
+//    engine_torque_Nm) against the engine interface's nominal response to the requests the
+//    ECU sent: dead time d_e then a first-order lag τ_e on max(request, 0), the output
+//    limited by the engine's current maximum (the plant's engine: truck.engine_dead_time_s,
+//    engine_lag_s). Residual e = T_e − T̂_e (N m). Fault when
+//        |e| > engine_abs_tol_Nm + engine_rel_tol · max(|T̂_e|, |T_e|)
+//    holds for engine_persist_s. Defaults 150 N m + 5 %, 0.2 s (≈ 1.7 lags; a healthy
+//    engine's prediction error is a discretization matter, below 15 % of the threshold on
+//    the healthy runs of tests/sim/test_fault_handling.cpp).
+//
+// 2. Brakes (BrakeCheck), on the one channel of the model with a redundant measurement: the
+//    average wheel speed. Its model row (estimation/model.hpp, d/dt ω̃ = B_t u + G_t F̃)
+//        d/dt ω_avg = b·u + g_a F_avg,
+//    and the vehicle speed sensor fixes F_avg independently of the wheels:
+//        m dv/dt = 4 F_avg − m g sin α.
+//    Eliminating F_avg, s(t) = ω_avg − (g_a m/4) v − ∫ (b·û + (g_a m/4) g sin α) dt is
+//    constant on the model, where û = [measured T_e, predicted brake torques] (brake
+//    dead time d_b and lag τ_b applied to the requests, as for the engine). A torque the
+//    model does not have (a brake stuck at full, a brake not applying its request) makes s
+//    a ramp whose slope divided by the brake coefficient b_b = B_t(0, brake) is the
+//    brake-equivalent torque residual ΔT (N m at the wheel ends, summed over the wheels):
+//        ΔT > 0: the wheels are held back more than commanded (brake stuck on / dragging),
+//        ΔT < 0: they are held back less (a brake not applying its request).
+//    ΔT is the least-squares slope of s over the last brake_window_s (fixed ring buffer;
+//    0.4 s: the noise of the differentiated speed sensor, 0.02 m/s at 100 Hz, is
+//    ≈ 200 N m rms on ΔT there). Fault when ΔT > brake_extra_Nm or ΔT < −brake_missing_Nm
+//    for brake_persist_s. The thresholds are asymmetric because the model's neglected
+//    resistances (rolling resistance, aero drag: r·(F_rr + F_aero), up to ≈ 2 kN m on
+//    gravel uphill) only ever show as ΔT > 0. Defaults 5000 N m extra, 2500 N m missing,
+//    0.1 s; the largest |ΔT| on the healthy acceptance runs is stated in
+//    tests/sim/test_fault_handling.cpp, which checks the margin.
+//    The window restarts (no decision until it is full again) when the comparison is not
+//    valid: a non-finite input, a wheel reading jumping by more than max_wheel_step_radps
+//    in one tick or the speed by more than max_speed_step_mps (4 rad/s, 0.25 m/s: beyond
+//    any wheel or truck acceleration at 100 Hz; a sensor fault or a bias step, which the
+//    supervisor's plausibility checks own), or a
+//    braked wheel (predicted brake > brake_active_Nm) below standstill_radps, where the
+//    brake's Coulomb friction holds less than the request (a stopped wheel with NO brake
+//    requested is not excused: something holds it).
+//
+// What it cannot detect, and why:
+//  - which brake failed: the average channel sees the sum of the four brakes (the
+//    difference channels have unknown tire-force differences F_ia, F_iw, random walks of
+//    the estimator, that absorb any brake-torque difference; no sensor pins them);
+//  - a brake stuck at zero while its request is below brake_missing_Nm, in particular on
+//    a wheel the controller does not brake (nothing is missing then), and a brake stuck at
+//    full on a wheel that is already braked to near its capacity;
+//  - a brake stuck on below brake_extra_Nm (indistinguishable from rolling resistance);
+//  - an engine stuck at the torque it is being asked for (nothing differs until the
+//    request changes, e.g. a driver holding a steady pedal with driver_hold);
+//  - faults shorter than the persistence times.
+// Reported through the ECU as AbortReason::actuator_fault (control/ecu.hpp).
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "difflock/control/ecu_io.hpp"
+#include "difflock/estimation/model.hpp"
+
+namespace difflock::control {
+
+struct ActuatorMonitorConfig {
+  bool enabled = true;
+  // Nominal actuator response (the ECU's knowledge of its actuators).
+  double engine_dead_time_s = 0.020;
+  double engine_lag_s = 0.120;
+  double brake_dead_time_s = 0.010;
+  double brake_lag_s = 0.030;
+  // Engine check.
+  double engine_abs_tol_Nm = 150.0;
+  double engine_rel_tol = 0.05;
+  double engine_persist_s = 0.2;
+  // Brake check.
+  double brake_window_s = 0.4;
+  double brake_extra_Nm = 5000.0;
+  double brake_missing_Nm = 2500.0;
+  double brake_persist_s = 0.1;
+  double baseline_tau_s = 1.0;
+  double baseline_max_Nm = 3000.0;
+  double brake_active_Nm = 50.0;
+  double standstill_radps = 1.0;
+  double max_wheel_step_radps = 4.0;
+  double max_speed_step_mps = 0.25;
+};
+
+enum class ActuatorFault : std::uint8_t { none, engine, brake };
+
+class ActuatorMonitor {
+ public:
+  /// Longest brake window in ECU ticks (ring buffer size).
+  static constexpr int kMaxWindow = 128;
+  static constexpr int kMaxDelay = 16;
+
+  /// Design time. Throws std::invalid_argument for a bad config (window longer than
+  /// kMaxWindow ticks, dead time longer than kMaxDelay ticks, non-positive values).
+  ActuatorMonitor(const ActuatorMonitorConfig& config, const estimation::TransformedModel& open,
+                  const estimation::TransformedModel& locked,
+                  const estimation::VehicleParams& vehicle, double Ts_s);
+
+  /// One ECU tick. `engine_request_Nm` and `brake_request_Nm` are what the ECU commanded
+  /// at the previous tick (held over the last period). Returns the fault latched so far.
+  ActuatorFault update(const EcuInput& in, double engine_request_Nm,
+                       const std::array<double, kDrivenWheels>& brake_request_Nm) noexcept;
+  void reset() noexcept;
+
+  ActuatorFault fault() const noexcept { return fault_; }
+  /// Engine residual e = T_e − T̂_e of the last tick (N m) and its threshold.
+  double engine_residual_Nm() const noexcept { return engine_residual_; }
+  double engine_threshold_Nm() const noexcept { return engine_threshold_; }
+  /// Brake-equivalent torque residual ΔT of the last full window (N m), 0 while filling.
+  double brake_residual_Nm() const noexcept { return brake_residual_; }
+  /// The brake statistic ΔT − baseline of the last full window (N m), 0 while filling.
+  double brake_statistic_Nm() const noexcept { return brake_stat_; }
+  /// The learned resistance baseline of ΔT (N m).
+  double brake_baseline_Nm() const noexcept { return baseline_; }
+  /// Largest ratios statistic / threshold seen since reset (margins of healthy runs):
+  /// |e| / threshold, ΔT / brake_extra_Nm, −ΔT / brake_missing_Nm.
+  double peak_engine_ratio() const noexcept { return peak_engine_; }
+  double peak_brake_extra_ratio() const noexcept { return peak_extra_; }
+  double peak_brake_missing_ratio() const noexcept { return peak_missing_; }
+
+ private:
+  struct Row {
+    double b_engine = 0.0, b_brake = 0.0, g_avg = 0.0;
+    Eigen::Vector4d t_avg = Eigen::Vector4d::Zero();  // ω_avg = t_avg · ω
+  };
+  void restart_window() noexcept;
+
+  ActuatorMonitorConfig cfg_;
+  Row open_, locked_;
+  double mass_kg_, gravity_, Ts_;
+  double alpha_e_, alpha_b_;
+  int delay_e_, delay_b_, window_, persist_e_, persist_b_;
+
+  // Actuator predictions: request delay lines (ticks) and lag outputs.
+  std::array<double, kMaxDelay + 1> eng_line_{};
+  std::array<std::array<double, kMaxDelay + 1>, kDrivenWheels> brk_line_{};
+  int line_pos_ = 0;
+  double eng_pred_ = 0.0;
+  std::array<double, kDrivenWheels> brk_pred_{};
+  bool primed_ = false;
+
+  // Brake residual: s and its ring buffer.
+  std::array<double, kDrivenWheels> last_w_{};
+  double last_v_ = 0.0;
+  double last_engine_Nm_ = 0.0;
+  double s_ = 0.0;
+  std::array<double, kMaxWindow> ring_{};
+  int ring_pos_ = 0, ring_fill_ = 0;
+  int engine_count_ = 0, brake_count_ = 0;
+
+  ActuatorFault fault_ = ActuatorFault::none;
+  double engine_residual_ = 0.0, engine_threshold_ = 0.0, brake_residual_ = 0.0;
+  double brake_stat_ = 0.0, baseline_ = 0.0;
+  double peak_engine_ = 0.0, peak_extra_ = 0.0, peak_missing_ = 0.0;
+};
+
+}  // namespace difflock::control
