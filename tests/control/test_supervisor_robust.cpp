@@ -123,6 +123,50 @@ TEST(SupervisorPlausibility, SilentLockSwitchAbortsAfterTheTimeout) {
   EXPECT_FALSE(out.lock_request[0]);  // withdrawn: the switch says open
 }
 
+// The soak's MPC false positive: a request that only flickers (the estimated difference
+// crossing the window's lower edge for a few ticks at a time) can never have engaged the
+// dog clutch (it needs the request held for lock_engage_time_s), so an open differential
+// whose wheels then roll together (difference below ω_lb) is no lock-switch fault; the
+// synchronization runs on to its timeout instead.
+TEST(SupervisorPlausibility, WheelsRollingTogetherAfterAFlickeringRequestAreNoLockSwitchFault) {
+  dc::SupervisorConfig c;
+  c.timeout_s = 8.0;
+  dc::Supervisor s(c, kR);
+  dc::SupervisorOutput out;
+  int requested_ticks = 0;
+  double t = 0.0;
+  for (int k = 0; k < 1000 && out.phase != dc::Phase::aborted; ++k) {
+    t = k * kTs;
+    // In the window for 5 ticks (0.05 s < 0.2 s) every 0.5 s, below ω_lb otherwise.
+    const double d_ia = k == 0 ? 5.0 : (k % 50 < 5 ? 0.5 : 0.05);
+    s.step(healthy(t, 6.0, d_ia, 0.0, 0.0), out);
+    requested_ticks += out.lock_request[0] ? 1 : 0;
+  }
+  EXPECT_GT(requested_ticks, 50);  // the request was set, again and again
+  EXPECT_EQ(out.abort_reason, dc::AbortReason::timeout);
+  EXPECT_NEAR(t, c.timeout_s, 2 * kTs);
+}
+
+// A request held long enough to engage (0.3 s > lock_engage_time_s), after which the
+// difference falls below ω_lb but later comes back into the window: the lock cannot have
+// engaged (a locked differential holds its difference at 0), so again no lock-switch fault.
+TEST(SupervisorPlausibility, DifferenceBackInTheWindowRefutesASilentLock) {
+  dc::SupervisorConfig c;
+  c.timeout_s = 8.0;
+  dc::Supervisor s(c, kR);
+  dc::SupervisorOutput out;
+  double t = 0.0;
+  for (int k = 0; k < 1000 && out.phase != dc::Phase::aborted; ++k) {
+    t = k * kTs;
+    double d_ia = 0.05;  // rolling together
+    if (k == 0) d_ia = 5.0;
+    if (k >= 10 && k < 40) d_ia = 0.6;    // held 0.3 s
+    if (k >= 100 && k < 105) d_ia = 0.3;  // back in the window briefly
+    s.step(healthy(t, 6.0, d_ia, 0.0, 0.0), out);
+  }
+  EXPECT_EQ(out.abort_reason, dc::AbortReason::timeout);
+}
+
 TEST(SupervisorPlausibility, NewKeysAreReadValidatedAndWritten) {
   const difflock::ConfigDocument doc = difflock::parse_config_string(
       "[supervisor]\nlock_switch_timeout_s = 3.0\nplausibility_time_s = 0.1\n", "<test>");

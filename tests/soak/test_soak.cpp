@@ -10,6 +10,8 @@
 //   DIFFLOCK_SOAK_RUNS  runs per controller (default 2000)
 //   DIFFLOCK_SOAK_JOBS  worker threads (default: hardware concurrency)
 //   DIFFLOCK_SOAK_SET   extra KEY=VALUE overrides for every run, space-separated
+//   DIFFLOCK_SOAK_LIST  an outcome (e.g. aborted:timeout): print the overrides of the first
+//                       runs ending with it, to rerun one with `difflock simulate --set ...`
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -183,6 +185,13 @@ Tally soak(const std::string& controller, std::uint64_t controller_index, int ru
         ++tally.synchronized;
       } else {
         ++tally.failures[outcome];
+      }
+      if (const char* list = std::getenv("DIFFLOCK_SOAK_LIST");
+          list != nullptr && outcome == list && tally.failures[outcome] <= 5) {
+        std::string args;
+        for (const auto& s : over)
+          args += " --set " + s;
+        std::cout << "soak " << controller << " run " << i << " " << outcome << ":" << args << "\n";
       }
       if (!violation.empty()) {
         std::string args;

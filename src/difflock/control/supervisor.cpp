@@ -17,6 +17,9 @@ constexpr int kIwr = static_cast<int>(Diff::iw_rear);
 constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
 /// A wheel this much slower than the truck (ω r < ratio · v − margin) is implausible.
 constexpr double kMinWheelSpeedRatio = 0.5;
+/// Held-request time counted short of lock_engage_time_s (two 10 ms ticks): the supervisor
+/// sees the request from the tick it is set while the clutch sees it held over that tick.
+constexpr double kEngageTimeSlack_s = 0.02;
 /// The other wheels' mean must move this much for an unchanged reading to count as stuck.
 constexpr double kStuckOthersDelta_radps = 1.0;
 
@@ -61,7 +64,7 @@ void Supervisor::reset() noexcept {
   speed_high_since_s_ = kNoTime;
   requested_since_s_.fill(kNoTime);
   coupled_since_s_.fill(kNoTime);
-  ever_requested_.fill(false);
+  could_have_engaged_.fill(false);
   have_last_wheels_ = false;
 }
 
@@ -101,13 +104,24 @@ bool Supervisor::lock_switch_silent(const SupervisorInput& in,
   for (int d = 0; d < kDifferentials; ++d) {
     const auto i = static_cast<std::size_t>(d);
     const bool pending = out.controlling && !in.lock_engaged[i];
-    ever_requested_[i] = ever_requested_[i] || (pending && out.lock_request[i]);
+    // A new request means the difference is back inside the window: a silently engaged
+    // lock would hold it at 0, so the lock did not engage under the earlier request.
+    if (pending && out.lock_request[i] && std::isnan(requested_since_s_[i])) {
+      could_have_engaged_[i] = false;
+    }
     if (held(pending && out.lock_request[i], in.t_s, requested_since_s_[i],
              cfg_.lock_switch_timeout_s)) {
       silent = true;
     }
+    // A dog clutch engages only under a request held for lock_engage_time_s; a request
+    // flickering on and off as the difference crosses the window edge cannot have engaged
+    // it, and the wheels of an open differential then simply roll together.
+    if (!std::isnan(requested_since_s_[i]) &&
+        in.t_s - requested_since_s_[i] >= cfg_.lock_engage_time_s - kEngageTimeSlack_s) {
+      could_have_engaged_[i] = true;
+    }
     const bool coupled =
-        pending && ever_requested_[i] && std::abs(in.est_omega(d + 1)) < cfg_.omega_lb_radps;
+        pending && could_have_engaged_[i] && std::abs(in.est_omega(d + 1)) < cfg_.omega_lb_radps;
     if (held(coupled, in.t_s, coupled_since_s_[i], cfg_.lock_switch_timeout_s)) silent = true;
   }
   return silent;

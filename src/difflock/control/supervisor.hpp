@@ -20,8 +20,10 @@
 // speed_fault (non-finite or |value| above the plausibility bound; checked every tick, also
 // while inactive; and the plausibility checks between signals of SupervisorConfig: a wheel
 // far slower than the truck, a stuck wheel reading, a speed above every driven wheel),
-// lock_switch_fault (a request held, or a requested differential turning together, for
-// lock_switch_timeout_s without the switch reporting), controller_fault (reported by the
+// lock_switch_fault (a request held for lock_switch_timeout_s without the switch
+// reporting, or a differential turning together for lock_switch_timeout_s after a request
+// was held lock_engage_time_s, long enough for the clutch to engage, with the switch
+// silent), actuator_fault (from the ECU's actuator monitor), controller_fault (reported by the
 // caller through abort()).
 //
 // References (3.1)/(3.71): ω_avg_ref = (1 + κ_ref) v̂ / r with rate (1 + κ_ref) a / r (3.72);
@@ -99,7 +101,7 @@ class Supervisor {
   double speed_high_since_s_ = 0.0;
   std::array<double, kDifferentials> requested_since_s_{};
   std::array<double, kDifferentials> coupled_since_s_{};
-  std::array<bool, kDifferentials> ever_requested_{};
+  std::array<bool, kDifferentials> could_have_engaged_{};
   bool have_last_wheels_ = false;
 };
 

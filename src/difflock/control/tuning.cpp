@@ -99,6 +99,8 @@ SupervisorConfig read_supervisor(const ConfigTable& t) {
       t.number("plausibility_margin_mps", c.plausibility_margin_mps, NumberRule::non_negative());
   c.wheel_stuck_time_s = t.number("wheel_stuck_time_s", c.wheel_stuck_time_s, pos);
   c.lock_switch_timeout_s = t.number("lock_switch_timeout_s", c.lock_switch_timeout_s, pos);
+  c.lock_engage_time_s =
+      t.number("lock_engage_time_s", c.lock_engage_time_s, NumberRule::non_negative());
   t.finish();
   return c;
 }
@@ -178,6 +180,7 @@ void write_supervisor(const SupervisorConfig& c, toml::table& t) {
   t.insert_or_assign("plausibility_margin_mps", c.plausibility_margin_mps);
   t.insert_or_assign("wheel_stuck_time_s", c.wheel_stuck_time_s);
   t.insert_or_assign("lock_switch_timeout_s", c.lock_switch_timeout_s);
+  t.insert_or_assign("lock_engage_time_s", c.lock_engage_time_s);
 }
 
 void write_lqr(const LqrTuning& c, toml::table& t) {

@@ -79,10 +79,15 @@ struct SupervisorConfig {
   /// A wheel-speed reading bitwise unchanged this long while the other wheels' mean moved
   /// by more than 1 rad/s is stuck.
   double wheel_stuck_time_s = 0.5;
-  /// A lock request held this long without the switch reporting, or a requested
-  /// differential whose estimated difference stays below ω_lb (the wheels turn together)
-  /// this long without the switch reporting: the lock switch is faulty.
+  /// A lock request held this long without the switch reporting, or a differential whose
+  /// estimated difference stays below ω_lb (the wheels turn together) this long without
+  /// the switch reporting after its lock could have engaged: the lock switch is faulty.
   double lock_switch_timeout_s = 4.0;
+  /// The dog clutch engages only after its request was held this long (the clutch's
+  /// t_engage; the simulator sets [clutch]'s unless given). Turning together counts as a
+  /// silent lock only after a request was held that long: before, the lock cannot have
+  /// engaged, and an open differential whose wheels roll together is no fault.
+  double lock_engage_time_s = 0.2;
 };
 
 struct LqrTuning {

@@ -48,6 +48,9 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& r
   if (!sup.has("omega_ub_radps")) {
     design.config.supervisor.omega_ub_radps = world.plant.clutch.omega_ub_radps;
   }
+  if (!sup.has("lock_engage_time_s")) {
+    design.config.supervisor.lock_engage_time_s = world.plant.clutch.t_engage_s;
+  }
   const plant::TruckParams& t = world.truck;
   const double i_g = t.gear_ratio(gear);
   design.vehicle.mass_kg = t.mass_kg;
