@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 namespace difflock::linalg::testing {
 
@@ -28,24 +29,29 @@ inline constexpr int kProblemKinds = 6;
 inline constexpr double kConditions[] = {1.0, 1e2, 1e4, 1e6, 1e8};
 
 /// Symmetric positive definite H = Q diag(λ) Qᵀ with log-spaced λ from s to s·cond, Q a
-/// random orthogonal matrix, s a random overall scale.
-template <int N>
-Eigen::Matrix<double, N, N> random_spd(std::mt19937_64& rng, double cond, double scale) {
+/// random orthogonal matrix, s a random overall scale. Dynamic-size on purpose: with GCC 12
+/// the fixed-size HouseholderQR and LDLᵀ instantiations for seven sizes cost minutes of
+/// compile time; the oracle's speed does not matter.
+inline Eigen::MatrixXd random_spd_dynamic(std::mt19937_64& rng, int n, double cond, double scale) {
   std::normal_distribution<double> normal(0.0, 1.0);
-  Eigen::Matrix<double, N, N> G;
-  for (int i = 0; i < N; ++i)
-    for (int j = 0; j < N; ++j)
+  Eigen::MatrixXd G(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
       G(i, j) = normal(rng);
-  const Eigen::HouseholderQR<Eigen::Matrix<double, N, N>> qr(G);
-  const Eigen::Matrix<double, N, N> Q = qr.householderQ();
-  Eigen::Matrix<double, N, 1> lambda;
-  for (int i = 0; i < N; ++i) {
-    const double t = N == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(N - 1);
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(G);
+  const Eigen::MatrixXd Q = qr.householderQ();
+  Eigen::VectorXd lambda(n);
+  for (int i = 0; i < n; ++i) {
+    const double t = n == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(n - 1);
     lambda(i) = scale * std::pow(cond, t);
   }
-  if (N == 1) lambda(0) = scale;
-  Eigen::Matrix<double, N, N> H = Q * lambda.asDiagonal() * Q.transpose();
+  const Eigen::MatrixXd H = Q * lambda.asDiagonal() * Q.transpose();
   return 0.5 * (H + H.transpose());
+}
+
+template <int N>
+Eigen::Matrix<double, N, N> random_spd(std::mt19937_64& rng, double cond, double scale) {
+  return random_spd_dynamic(rng, N, cond, scale);
 }
 
 template <int N>
@@ -161,50 +167,70 @@ struct OracleResult {
 /// feasible, and the set of the true minimizer reproduces it to rounding, so the result is
 /// the global minimizer with no feasibility tolerance involved; the test also asserts its
 /// residual is at rounding level.
-template <int N>
-OracleResult<N> brute_force(const BoxQpProblem<N>& p) {
-  using Block = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, N, N>;
-  using BlockVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, N, 1>;
-  OracleResult<N> best;
+/// Dynamic-size (see random_spd_dynamic): one instantiation serves every problem size.
+struct DynamicOracleResult {
+  Eigen::VectorXd x;
+  double objective = std::numeric_limits<double>::infinity();
+  double residual = std::numeric_limits<double>::infinity();
+  int feasible_sets = 0;
+};
+
+inline DynamicOracleResult brute_force_dynamic(const Eigen::MatrixXd& H, const Eigen::VectorXd& f,
+                                               const Eigen::VectorXd& lower,
+                                               const Eigen::VectorXd& upper) {
+  const int n = static_cast<int>(f.size());
+  const auto residual = [&](const Eigen::VectorXd& x) {
+    const Eigen::VectorXd g = H * x + f;
+    double r = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double c = std::clamp(x(i) - g(i), lower(i), upper(i));
+      r = std::max(r, std::abs(x(i) - c));
+    }
+    return r;
+  };
+  DynamicOracleResult best;
+  best.x = Eigen::VectorXd::Zero(n);
   int codes = 1;
-  for (int i = 0; i < N; ++i)
+  for (int i = 0; i < n; ++i)
     codes *= 3;
+  std::vector<int> side(static_cast<std::size_t>(n)), free_idx(static_cast<std::size_t>(n));
+  Eigen::VectorXd x(n);
   for (int code = 0; code < codes; ++code) {
-    int side[N];
     int c = code;
     bool valid = true;
-    Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
-    int free_idx[N];
+    x.setZero();
     int k = 0;
-    for (int i = 0; i < N; ++i) {
-      side[i] = c % 3;
+    for (int i = 0; i < n; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      side[ui] = c % 3;
       c /= 3;
-      if (p.lower(i) == p.upper(i) && side[i] != 1) valid = false;
-      if (side[i] == 1 && !std::isfinite(p.lower(i))) valid = false;
-      if (side[i] == 2 && !std::isfinite(p.upper(i))) valid = false;
-      if (side[i] == 0) free_idx[k++] = i;
-      if (side[i] == 1) x(i) = p.lower(i);
-      if (side[i] == 2) x(i) = p.upper(i);
+      if (lower(i) == upper(i) && side[ui] != 1) valid = false;
+      if (side[ui] == 1 && !std::isfinite(lower(i))) valid = false;
+      if (side[ui] == 2 && !std::isfinite(upper(i))) valid = false;
+      if (side[ui] == 0) free_idx[static_cast<std::size_t>(k++)] = i;
+      if (side[ui] == 1) x(i) = lower(i);
+      if (side[ui] == 2) x(i) = upper(i);
     }
     if (!valid) continue;
     if (k > 0) {
-      Block Hff(k, k);
-      BlockVec rhs(k);
+      Eigen::MatrixXd Hff(k, k);
+      Eigen::VectorXd rhs(k);
       for (int a = 0; a < k; ++a) {
-        double s = -p.f(free_idx[a]);
-        for (int j = 0; j < N; ++j) {
-          if (side[j] != 0) s -= p.H(free_idx[a], j) * x(j);
+        const int ia = free_idx[static_cast<std::size_t>(a)];
+        double s = -f(ia);
+        for (int j = 0; j < n; ++j) {
+          if (side[static_cast<std::size_t>(j)] != 0) s -= H(ia, j) * x(j);
         }
         rhs(a) = s;
         for (int b = 0; b < k; ++b)
-          Hff(a, b) = p.H(free_idx[a], free_idx[b]);
+          Hff(a, b) = H(ia, free_idx[static_cast<std::size_t>(b)]);
       }
-      const BlockVec z = Hff.ldlt().solve(rhs);
+      const Eigen::VectorXd z = Hff.ldlt().solve(rhs);
       bool inside = true;
       for (int a = 0; a < k; ++a) {
-        const int i = free_idx[a];
-        if (z(a) < p.lower(i) || z(a) > p.upper(i)) inside = false;
-        x(i) = std::clamp(z(a), p.lower(i), p.upper(i));
+        const int i = free_idx[static_cast<std::size_t>(a)];
+        if (z(a) < lower(i) || z(a) > upper(i)) inside = false;
+        x(i) = std::clamp(z(a), lower(i), upper(i));
       }
       if (inside) ++best.feasible_sets;
     } else {
@@ -214,14 +240,25 @@ OracleResult<N> brute_force(const BoxQpProblem<N>& p) {
     // optimum of a cond-1e8 problem, the rounding of J itself (≈ ε·|fᵀx|) exceeds the
     // objective differences that separate candidates, while the residual grows linearly
     // with the distance from the minimizer.
-    const double res = natural_residual(p, x);
+    const double res = residual(x);
     if (res < best.residual) {
       best.residual = res;
-      best.objective = objective(p, x);
+      best.objective = 0.5 * x.dot(H * x) + f.dot(x);
       best.x = x;
     }
   }
   return best;
+}
+
+template <int N>
+OracleResult<N> brute_force(const BoxQpProblem<N>& p) {
+  const DynamicOracleResult d = brute_force_dynamic(p.H, p.f, p.lower, p.upper);
+  OracleResult<N> r;
+  r.x = d.x;
+  r.objective = d.objective;
+  r.residual = d.residual;
+  r.feasible_sets = d.feasible_sets;
+  return r;
 }
 
 }  // namespace difflock::linalg::testing
