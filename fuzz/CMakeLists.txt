@@ -10,6 +10,9 @@
 #                  finite, non-negative friction everywhere.
 #   fuzz_ecu_tick  the controller tick on arbitrary EcuInput sequences: every output
 #                  finite and within its limits.
+#   fuzz_grid      the study's tuning-grid loader (configs/grids/*.toml, --grid FILE): only
+#                  InputError, and every accepted grid has finite values, at most 1e6
+#                  tunings and expands in product order with round-tripping values.
 
 function(difflock_add_fuzzer)
   cmake_parse_arguments(F "" "NAME" "SOURCES;LIBS;DEFINES" ${ARGN})
@@ -34,4 +37,8 @@ endif()
 
 if(TARGET difflock_control AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_ecu_tick.cpp)
   difflock_add_fuzzer(NAME fuzz_ecu_tick SOURCES fuzz_ecu_tick.cpp LIBS difflock::control)
+endif()
+
+if(TARGET difflock_study)
+  difflock_add_fuzzer(NAME fuzz_grid SOURCES fuzz_grid.cpp LIBS difflock::study)
 endif()

@@ -25,7 +25,7 @@ cmake -S . -B "$build_dir" -G Ninja \
   -DDIFFLOCK_CHECK_INVARIANTS=ON -DDIFFLOCK_BUILD_TESTS=OFF -DDIFFLOCK_BUILD_BENCH=OFF \
   ${CMAKE_ARGS:-}
 
-all_targets=(fuzz_config fuzz_mu_map fuzz_ecu_tick)
+all_targets=(fuzz_config fuzz_mu_map fuzz_ecu_tick fuzz_grid)
 known=$(ninja -C "$build_dir" -t targets all)
 targets=()
 for t in ${TARGETS:-${all_targets[@]}}; do

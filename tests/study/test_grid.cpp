@@ -5,7 +5,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
+#include <tuple>
 
 #include "difflock/common/error.hpp"
 #include "difflock/study/grid.hpp"
@@ -51,6 +53,32 @@ TEST(Grid, SpacedValuesExactEndsAndDecades) {
   EXPECT_THROW(ds::spaced_values(0, 1, 3, ds::Spacing::log), std::invalid_argument);
   EXPECT_THROW(ds::spaced_values(2, 1, 3, ds::Spacing::linear), std::invalid_argument);
   EXPECT_THROW(ds::spaced_values(1, 2, 0, ds::Spacing::linear), std::invalid_argument);
+}
+
+// Regression (found while seeding fuzz_grid): a linear range wider than the double range
+// gave inf values (max − min overflowed); log spacing up to DBL_MAX must not round to inf.
+TEST(Grid, SpacedValuesFiniteAcrossTheWholeDoubleRange) {
+  constexpr double big = std::numeric_limits<double>::max();
+  for (const auto& [lo, hi, sp] :
+       {std::tuple{-big, big, ds::Spacing::linear},
+        std::tuple{-1.7e308, 1.7e308, ds::Spacing::linear},
+        std::tuple{1e-300, big, ds::Spacing::log}, std::tuple{5e-324, big, ds::Spacing::log}}) {
+    const auto v = ds::spaced_values(lo, hi, 7, sp);
+    EXPECT_EQ(v.front(), lo);
+    EXPECT_EQ(v.back(), hi);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      EXPECT_TRUE(std::isfinite(v[i])) << i;
+      if (i > 0) {
+        EXPECT_LE(v[i - 1], v[i]) << i;
+      }
+    }
+  }
+  EXPECT_EQ(ds::spaced_values(-big, big, 3, ds::Spacing::linear)[1], 0.0);
+  const auto g = ds::parse_grid(
+      "[[axis]]\nkey = \"lqr.q1\"\nmin = -1.7e308\nmax = 1.7e308\nn = 3\nspacing = \"linear\"\n",
+      "<test>");
+  for (double x : g.axes.at(0).values)
+    EXPECT_TRUE(std::isfinite(x));
 }
 
 TEST(Grid, FormatDoubleRoundTrips) {

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <memory>
 
+#include "difflock/common/invariant.hpp"
 #include "difflock/control/ecu_io.hpp"
 #include "difflock/control/tuning.hpp"
 #include "difflock/estimation/model.hpp"
@@ -74,6 +75,23 @@ bool problem_ok(const ControlProblem<N>& p) noexcept {
   return p.omega.allFinite() && p.force.allFinite() && p.ref.allFinite() &&
          std::isfinite(p.ref_avg_rate) && p.u_min.allFinite() && p.u_max.allFinite() &&
          (p.u_min.array() <= p.u_max.array()).all();
+}
+
+/// Run-time invariant of every controller step (a no-op unless invariants are enabled,
+/// common/invariant.hpp): each request finite, and inside [u_min, u_max] whenever that box
+/// is usable (finite, u_min ≤ u_max); with an unusable box the safe output (0) is finite.
+inline void check_request(const Vec5& u_min, const Vec5& u_max, const Vec5& u) noexcept {
+#if DIFFLOCK_INVARIANTS_ENABLED
+  for (int i = 0; i < kInputs; ++i) {
+    DIFFLOCK_INVARIANT(std::isfinite(u(i)));
+    const bool box = std::isfinite(u_min(i)) && std::isfinite(u_max(i)) && u_min(i) <= u_max(i);
+    DIFFLOCK_INVARIANT(!box || (u_min(i) <= u(i) && u(i) <= u_max(i)));
+  }
+#else
+  static_cast<void>(u_min);
+  static_cast<void>(u_max);
+  static_cast<void>(u);
+#endif
 }
 
 /// The safe output: each request at the bound nearest zero (brakes released, engine at

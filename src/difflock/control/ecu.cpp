@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "difflock/common/invariant.hpp"
+
 namespace difflock::control {
 
 namespace {
@@ -61,6 +63,27 @@ void Ecu::limits(const EcuInput& in, double hold_Nm, Vec5& lo, Vec5& hi) const n
     lo(i) = 0.0;
     hi(i) = design_.vehicle.brake_capacity_Nm;
   }
+}
+
+void Ecu::check_output(const EcuOutput& out, const Vec5& lo, const Vec5& hi) const noexcept {
+#if DIFFLOCK_INVARIANTS_ENABLED
+  // Every request finite; brakes in [0, capacity] and released unless overriding; the
+  // engine request ≥ 0 and, while overriding, inside the engine-mode limits of this tick.
+  const double cap = design_.vehicle.brake_capacity_Nm;
+  for (double b : out.brake_request_Nm) {
+    DIFFLOCK_INVARIANT(std::isfinite(b) && b >= 0.0 && b <= cap);
+    DIFFLOCK_INVARIANT(out.engine_override || b == 0.0);
+  }
+  DIFFLOCK_INVARIANT(std::isfinite(out.engine_request_Nm) && out.engine_request_Nm >= 0.0);
+  DIFFLOCK_INVARIANT(!out.engine_override ||
+                     (lo(0) <= out.engine_request_Nm && out.engine_request_Nm <= hi(0)));
+  DIFFLOCK_INVARIANT(!out.engine_override || out.phase == Phase::sync_ia ||
+                     out.phase == Phase::sync_iw);
+#else
+  static_cast<void>(out);
+  static_cast<void>(lo);
+  static_cast<void>(hi);
+#endif
 }
 
 void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
@@ -143,6 +166,7 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
   for (int i = 1; i < kInputs; ++i)
     last_brakes_(i) = out.brake_request_Nm[static_cast<std::size_t>(i - 1)];
   last_override_ = override_now;
+  check_output(out, lo, hi);
 
   // Diagnostics.
   for (int i = 0; i < 4; ++i) {

@@ -64,6 +64,8 @@ class Ecu {
 
  private:
   void limits(const EcuInput& in, double hold_Nm, Vec5& lo, Vec5& hi) const noexcept;
+  /// Per-tick invariants of the output (common/invariant.hpp; no-op unless enabled).
+  void check_output(const EcuOutput& out, const Vec5& lo, const Vec5& hi) const noexcept;
 
   EcuDesign design_;
   estimation::TransformedModel open_, locked_;

@@ -75,6 +75,11 @@ StepInfo LqrController::run(const ControlProblem<N>& p, const Config<N>& c,
   for (int i = 0; i < N; ++i)
     xi(i) = xi_(layout[i]);
   const Vec5 raw = qp.x - c.K_fb * e - c.K_i * xi;
+  if (raw.hasNaN()) {  // finite but absurd estimates whose feedback terms overflow (inf − inf)
+    safe_output(p.u_min, p.u_max, u);
+    info.status = ControllerStatus::bad_input;
+    return info;
+  }
   bool clipped = false;
   for (int i = 0; i < kInputs; ++i) {
     u(i) = std::clamp(raw(i), p.u_min(i), p.u_max(i));
@@ -91,12 +96,16 @@ StepInfo LqrController::run(const ControlProblem<N>& p, const Config<N>& c,
 }
 
 StepInfo LqrController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
-  return run<4>(p, c4_, ff4_, kOpenLayout, u);
+  const StepInfo info = run<4>(p, c4_, ff4_, kOpenLayout, u);
+  check_request(p.u_min, p.u_max, u);
+  return info;
 }
 
 StepInfo LqrController::step(const ControlProblem<3>& p, Vec5& u) noexcept {
   xi_(1) = 0.0;  // no ia integral with the IA locked
-  return run<3>(p, c3_, ff3_, kLockedLayout, u);
+  const StepInfo info = run<3>(p, c3_, ff3_, kLockedLayout, u);
+  check_request(p.u_min, p.u_max, u);
+  return info;
 }
 
 }  // namespace difflock::control

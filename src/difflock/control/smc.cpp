@@ -48,13 +48,17 @@ StepInfo SmcController::run(const ControlProblem<N>& p, const Config<N>& c, Vec5
 StepInfo SmcController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
   if (last_locked_) qp_.reset();
   last_locked_ = false;
-  return run<4>(p, c4_, u);
+  const StepInfo info = run<4>(p, c4_, u);
+  check_request(p.u_min, p.u_max, u);
+  return info;
 }
 
 StepInfo SmcController::step(const ControlProblem<3>& p, Vec5& u) noexcept {
   if (!last_locked_) qp_.reset();
   last_locked_ = true;
-  return run<3>(p, c3_, u);
+  const StepInfo info = run<3>(p, c3_, u);
+  check_request(p.u_min, p.u_max, u);
+  return info;
 }
 
 }  // namespace difflock::control

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "difflock/common/invariant.hpp"
 #include "difflock/linalg/care.hpp"
 #include "difflock/linalg/discretize.hpp"
 
@@ -57,7 +58,13 @@ EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p
     d.Rn(i, i) = t.r_wheel[static_cast<std::size_t>(i)];
   d.Rn(kWheels, kWheels) = t.r_speed;
 
-  d.L = linalg::kalman_gain(d.A, d.C, d.Qn, d.Rn);
+  // Filter CARE (the dual of the LQR one): A P + P Aᵀ − P Cᵀ Rn⁻¹ C P + Qn = 0, L = P Cᵀ Rn⁻¹.
+  const linalg::CareResult care = linalg::solve_care(d.A.transpose(), d.C.transpose(), d.Qn, d.Rn);
+  if (care.status != linalg::CareStatus::solved) {
+    throw std::runtime_error("tire-force estimator: filter CARE: " + care.message);
+  }
+  d.P = care.X;
+  d.L = d.Rn.llt().solve(d.C * d.P).transpose();
   if (d.L.rows() != ns || d.L.cols() != kWheels + 1 || !d.L.allFinite()) {
     throw std::runtime_error(
         "tire-force estimator: Kalman gain has the wrong size or is not finite");
@@ -86,6 +93,17 @@ EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p
         "): discrete observer not stable, spectral radius " + std::to_string(d.spectral_radius));
   }
   return d;
+}
+
+template <int NS>
+Eigen::Matrix<double, NS, NS> checked_covariance(const EstimatorDesign& d, bool ia_locked) {
+  const Eigen::Matrix<double, NS, NS> P = d.P;
+  if (!covariance_ok<NS>(P, kCovarianceSymmetryTolerance)) {
+    throw std::runtime_error(std::string("tire-force estimator (") +
+                             (ia_locked ? "IA locked" : "open") +
+                             "): error covariance not symmetric positive definite");
+  }
+  return P;
 }
 
 template <int NS>
@@ -118,6 +136,8 @@ TireForceEstimator::TireForceEstimator(const TransformedModel& open, const Trans
   design_locked_ = design_one(locked, params, tuning, Ts_s);
   open_ = to_fixed<kOpenNs>(design_open_);
   locked_ = to_fixed<kLockedNs>(design_locked_);
+  P_open_ = checked_covariance<kOpenNs>(design_open_, false);
+  P_locked_ = checked_covariance<kLockedNs>(design_locked_, true);
   T_ = open.T;
 }
 
@@ -161,12 +181,15 @@ void TireForceEstimator::publish(double grade_accel) noexcept {
 EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels + 1, 1>& y,
                                            const Eigen::Matrix<double, kInputs, 1>& u_applied,
                                            double grade_rad, bool ia_locked) noexcept {
-  if (!y.allFinite() || !u_applied.allFinite() || !std::isfinite(grade_rad)) {
-    return EstimatorStatus::held;
-  }
+  // (NaN fails every comparison, so this also holds non-finite samples.)
+  const bool plausible = (y.array().abs() <= kEstimatorMaxMagnitude).all() &&
+                         (u_applied.array().abs() <= kEstimatorMaxMagnitude).all() &&
+                         std::isfinite(grade_rad);
+  if (!plausible) return EstimatorStatus::held;
   const double grade_accel = gravity_ * std::sin(grade_rad);
   EstimatorStatus status = EstimatorStatus::ok;
   if (!initialized_) {
+    if (!(T_ * y.head<kWheels>()).allFinite()) return EstimatorStatus::held;  // overflow
     initialize(y, grade_accel, ia_locked);
     publish(grade_accel);
     return EstimatorStatus::initialized;
@@ -192,16 +215,40 @@ EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels +
   Eigen::Matrix<double, kInputs + 1, 1> known;
   known.head<kInputs>() = u_applied;
   known(kInputs) = grade_accel;
+  // The new state is committed only when finite: finite inputs near the double range can
+  // still overflow the products (held, as for a non-finite sample).
+  bool finite = true;
   if (!ia_locked_) {
-    x_open_ =
+    const Eigen::Matrix<double, kOpenNs, 1> x =
         open_.Phi * x_open_ + open_.Gamma_u * known + open_.Gamma_y0 * y_prev_ + open_.Gamma_y1 * y;
+    finite = x.allFinite() && std::isfinite(4.0 * x(5) / mass_kg_);
+    if (finite) x_open_ = x;
   } else {
-    x_locked_ = locked_.Phi * x_locked_ + locked_.Gamma_u * known + locked_.Gamma_y0 * y_prev_ +
-                locked_.Gamma_y1 * y;
+    const Eigen::Matrix<double, kLockedNs, 1> x = locked_.Phi * x_locked_ +
+                                                  locked_.Gamma_u * known +
+                                                  locked_.Gamma_y0 * y_prev_ + locked_.Gamma_y1 * y;
+    finite = x.allFinite() && std::isfinite(4.0 * x(4) / mass_kg_);
+    if (finite) x_locked_ = x;
+  }
+  if (!finite) {
+    publish(grade_accel);  // the (finite) state before this sample, in its configuration
+    check_invariants();
+    return EstimatorStatus::held;  // y_prev_ stays the last sample the state has seen
   }
   y_prev_ = y;
   publish(grade_accel);
+  check_invariants();
   return status;
+}
+
+void TireForceEstimator::check_invariants() const noexcept {
+#if DIFFLOCK_INVARIANTS_ENABLED
+  DIFFLOCK_INVARIANT(x_open_.allFinite() && x_locked_.allFinite());
+  DIFFLOCK_INVARIANT(est_.omega.allFinite() && est_.force.allFinite() &&
+                     std::isfinite(est_.speed_mps) && std::isfinite(est_.accel_mps2));
+  DIFFLOCK_INVARIANT(ia_locked_ ? covariance_ok<kLockedNs>(P_locked_, kCovarianceSymmetryTolerance)
+                                : covariance_ok<kOpenNs>(P_open_, kCovarianceSymmetryTolerance));
+#endif
 }
 
 }  // namespace difflock::estimation

@@ -33,10 +33,20 @@
 // carries every other state; locked → open appends both at zero. With steady-state gains
 // there is no covariance to carry.
 //
+// Covariance: the gains are steady-state, so the filter's error covariance is the constant
+// P of the filter CARE (A P + P Aᵀ − P Cᵀ Rn⁻¹ C P + Qn = 0), not a quantity propagated per
+// tick. The constructor checks that P (per configuration) is finite, symmetric to
+// kCovarianceSymmetryTolerance and positive definite (fixed-size Cholesky), and throws
+// otherwise; with invariants enabled (common/invariant.hpp) update() re-checks the P of
+// the active configuration and that the state stays finite, every tick.
+//
 // Run time: update() is noexcept and allocation-free (fixed-size storage). A non-finite
-// measurement or input skips the update and reports EstimatorStatus::held, so the estimate
-// always stays finite.
+// measurement or input skips the update and reports EstimatorStatus::held, and so does a
+// finite one beyond kEstimatorMaxMagnitude (e.g. a wheel speed of 1e308: accepted, it would
+// push the state so close to the double range that every later update overflows), and as
+// a backstop any update whose result is not finite: the estimate always stays finite.
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -45,6 +55,28 @@
 #include "difflock/estimation/model.hpp"
 
 namespace difflock::estimation {
+
+/// Largest |sample| (rad/s, m/s, N m) update() accepts; anything above is no physical
+/// signal of a truck (10¹² rad/s, N m) and is held like NaN, so the state stays many
+/// orders of magnitude inside the double range (the gains are far below 10¹⁰⁰).
+inline constexpr double kEstimatorMaxMagnitude = 1e12;
+
+/// Relative symmetry tolerance of the covariance: max|P − Pᵀ| ≤ tol · max|P|. The CARE
+/// returns a symmetrized P, so anything beyond rounding means corrupted storage.
+inline constexpr double kCovarianceSymmetryTolerance = 1e-12;
+
+/// True when P is finite, symmetric to `rel_tol` (see kCovarianceSymmetryTolerance) and
+/// positive definite (Cholesky of its symmetric part succeeds). Fixed sizes: no allocation.
+template <int NS>
+bool covariance_ok(const Eigen::Matrix<double, NS, NS>& P, double rel_tol) noexcept {
+  if (!P.allFinite()) return false;
+  const double scale = P.cwiseAbs().maxCoeff();
+  if (!(scale > 0.0)) return false;
+  if ((P - P.transpose()).cwiseAbs().maxCoeff() > rel_tol * scale) return false;
+  const Eigen::Matrix<double, NS, NS> S = 0.5 * (P + P.transpose());
+  const Eigen::LLT<Eigen::Matrix<double, NS, NS>> llt(S);
+  return llt.info() == Eigen::Success;
+}
 
 /// Noise intensities (Table 4.1): process Q_KF per state, measurement R_KF per sensor.
 /// Units: (rad/s)²/s, (m/s)²/s, N²/s for Q; (rad/s)², (m/s)² for R. The ia entries are
@@ -94,6 +126,7 @@ struct DiscreteObserver {
 struct EstimatorDesign {
   Eigen::MatrixXd A, B, C, Qn, Rn;              ///< continuous model (B: [u, g sin α])
   Eigen::MatrixXd L;                            ///< continuous steady-state gain
+  Eigen::MatrixXd P;                            ///< steady-state error covariance (CARE)
   Eigen::MatrixXd Phi;                          ///< observer transition
   Eigen::MatrixXd Gamma_u, Gamma_y0, Gamma_y1;  ///< see the header comment
   double spectral_radius = 0.0;                 ///< of Phi
@@ -122,17 +155,28 @@ class TireForceEstimator {
   const EstimatorDesign& design(bool ia_locked) const noexcept {
     return ia_locked ? design_locked_ : design_open_;
   }
+  /// Steady-state error covariances (fixed size; the ones the run-time invariant checks).
+  const Eigen::Matrix<double, kOpenNs, kOpenNs>& covariance_open() const noexcept {
+    return P_open_;
+  }
+  const Eigen::Matrix<double, kLockedNs, kLockedNs>& covariance_locked() const noexcept {
+    return P_locked_;
+  }
 
  private:
   void initialize(const Eigen::Matrix<double, kWheels + 1, 1>& y, double grade_accel,
                   bool ia_locked) noexcept;
   void publish(double grade_accel) noexcept;
+  /// Per-tick invariants (no-op unless enabled): finite state and estimate, P SPD.
+  void check_invariants() const noexcept;
 
   double mass_kg_;
   double gravity_;
   Eigen::Matrix4d T_;  // full open transform (wheel → transformed)
   DiscreteObserver<kOpenNs> open_;
   DiscreteObserver<kLockedNs> locked_;
+  Eigen::Matrix<double, kOpenNs, kOpenNs> P_open_;
+  Eigen::Matrix<double, kLockedNs, kLockedNs> P_locked_;
   Eigen::Matrix<double, kOpenNs, 1> x_open_ = Eigen::Matrix<double, kOpenNs, 1>::Zero();
   Eigen::Matrix<double, kLockedNs, 1> x_locked_ = Eigen::Matrix<double, kLockedNs, 1>::Zero();
   Eigen::Matrix<double, kWheels + 1, 1> y_prev_ = Eigen::Matrix<double, kWheels + 1, 1>::Zero();

@@ -21,6 +21,12 @@
 // upper_i fixes x_i. Bad input (NaN or infinity in H or f, NaN in a bound, lower_i >
 // upper_i, lower_i = +inf, upper_i = -inf, options out of range) gives bad_input and
 // x_i = clamp(0, lower_i, upper_i) for each index whose bounds are valid, 0 otherwise.
+// Finite data whose products overflow the double range (a bound near DBL_MAX against an
+// H of order one: the gradient H x + f is ±inf or NaN) are bad input too, with the same x:
+// the solve detects the non-finite gradient or free-block minimizer and stops rather than
+// returning NaN. With invariants enabled (common/invariant.hpp) every exit checks that x
+// is finite and inside every valid box and that max_iterations is reported exactly when
+// the cap was used up without reaching optimality.
 //
 // The reported kkt_residual is the absolute natural residual
 //     ‖x − clamp(x − (H x + f), lower, upper)‖∞ ,
@@ -33,6 +39,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+
+#include "difflock/common/invariant.hpp"
 
 namespace difflock::linalg {
 
@@ -89,6 +97,44 @@ struct BoxQpWorkspace {
 
 inline double clamp_box(double v, double lo, double up) noexcept {
   return v < lo ? lo : (v > up ? up : v);
+}
+
+/// The bounds of one variable form a usable box: no NaN, lo ≤ up, not both at one infinity.
+inline bool box_valid(double lo, double up) noexcept {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  return lo <= up && lo < inf && up > -inf;  // false for NaN
+}
+
+/// The fallback point of bad_input / not_convex: clamp(0) into each valid box, else 0.
+template <int N>
+void clamp_zero_into_box(const Eigen::Matrix<double, N, 1>& lo,
+                         const Eigen::Matrix<double, N, 1>& up,
+                         Eigen::Matrix<double, N, 1>& x) noexcept {
+  for (int i = 0; i < N; ++i)
+    x(i) = box_valid(lo(i), up(i)) ? clamp_box(0.0, lo(i), up(i)) : 0.0;
+}
+
+/// Exit invariant of every solve (a no-op unless invariants are enabled): x finite and
+/// inside each valid box; the cap status exactly when the cap was used up.
+template <int N>
+void check_exit(const Eigen::Matrix<double, N, 1>& lo, const Eigen::Matrix<double, N, 1>& up,
+                const BoxQpOptions& opt, const BoxQpResult<N>& res) noexcept {
+#if DIFFLOCK_INVARIANTS_ENABLED
+  for (int i = 0; i < N; ++i) {
+    DIFFLOCK_INVARIANT(std::isfinite(res.x(i)));
+    DIFFLOCK_INVARIANT(!box_valid(lo(i), up(i)) || (lo(i) <= res.x(i) && res.x(i) <= up(i)));
+  }
+  DIFFLOCK_INVARIANT(res.iterations >= 0);
+  DIFFLOCK_INVARIANT(res.status != BoxQpStatus::max_iterations ||
+                     res.iterations == opt.max_iterations);
+  DIFFLOCK_INVARIANT(res.status != BoxQpStatus::optimal ||
+                     (res.iterations >= 1 && res.iterations <= opt.max_iterations));
+#else
+  static_cast<void>(lo);
+  static_cast<void>(up);
+  static_cast<void>(opt);
+  static_cast<void>(res);
+#endif
 }
 
 /// Cholesky of the k×k block Hs(F, F) into ws.L; false when a pivot is not > floor.
@@ -179,12 +225,19 @@ void box_qp_run(const Eigen::Matrix<double, N, N>& H, const Eigen::Matrix<double
   Eigen::Matrix<double, N, 1>& x = res.x;
   res.iterations = 0;
   res.kkt_residual = inf;
+  // Overflow in the solve (finite data too large for double arithmetic): bad input.
+  auto overflow = [&]() noexcept {
+    clamp_zero_into_box<N>(lo, up, x);
+    side.fill(BoxSide::free);
+    res.status = BoxQpStatus::bad_input;
+    check_exit<N>(lo, up, opt, res);
+  };
 
   // Validation. Bounds: no NaN, lo ≤ up, not both at the same infinity.
   bool ok = opt.max_iterations >= 1 && opt.tolerance >= 0.0 && opt.convexity_tolerance >= 0.0 &&
             std::isfinite(opt.tolerance) && std::isfinite(opt.convexity_tolerance);
   for (int i = 0; i < N; ++i) {
-    const bool box_ok = lo(i) <= up(i) && lo(i) < inf && up(i) > -inf;  // false for NaN
+    const bool box_ok = box_valid(lo(i), up(i));
     ok = ok && box_ok && std::isfinite(f(i));
     for (int j = 0; j < N; ++j)
       ok = ok && std::isfinite(H(i, j));
@@ -197,17 +250,19 @@ void box_qp_run(const Eigen::Matrix<double, N, N>& H, const Eigen::Matrix<double
     }
   }
   if (!ok) {
+    clamp_zero_into_box<N>(lo, up, x);
     side.fill(BoxSide::free);
     res.status = BoxQpStatus::bad_input;
+    check_exit<N>(lo, up, opt, res);
     return;
   }
 
   ws.Hs = 0.5 * (H + H.transpose());
   if (!is_positive_definite(ws, opt.convexity_tolerance)) {
-    for (int i = 0; i < N; ++i)
-      x(i) = clamp_box(0.0, lo(i), up(i));
+    clamp_zero_into_box<N>(lo, up, x);
     side.fill(BoxSide::free);
     res.status = BoxQpStatus::not_convex;
+    check_exit<N>(lo, up, opt, res);
     return;
   }
 
@@ -243,6 +298,9 @@ void box_qp_run(const Eigen::Matrix<double, N, N>& H, const Eigen::Matrix<double
         break;
       }
       solve_free_block<N>(ws, k, side, f, x);
+      for (int a = 0; a < k; ++a) {
+        if (!std::isfinite(ws.z(a))) return overflow();
+      }
     }
     ++res.iterations;
 
@@ -304,6 +362,7 @@ void box_qp_run(const Eigen::Matrix<double, N, N>& H, const Eigen::Matrix<double
         g += t;
         mag += std::abs(t);
       }
+      if (!std::isfinite(g)) return overflow();
       const double lambda = side[i] == BoxSide::lower ? g : -g;
       if (lambda < -opt.tolerance * mag && lambda < most_negative) {
         most_negative = lambda;
@@ -319,7 +378,9 @@ void box_qp_run(const Eigen::Matrix<double, N, N>& H, const Eigen::Matrix<double
   }
   // A release decided on the last allowed iteration leaves x at the previous minimizer,
   // which is feasible; the status stays max_iterations.
+  if (!x.allFinite()) return overflow();  // a step z − x beyond the double range
   res.kkt_residual = natural_residual(ws, f, lo, up, x);
+  check_exit<N>(lo, up, opt, res);
 }
 
 }  // namespace detail

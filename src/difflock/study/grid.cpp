@@ -161,14 +161,19 @@ std::vector<double> spaced_values(double min, double max, std::size_t n, Spacing
   }
   const double denom = static_cast<double>(n - 1);
   if (spacing == Spacing::linear) {
+    // std::lerp, not min + (max − min)·s: max − min overflows for a range wider than the
+    // double range (−1e308..1e308), which gave inf values; lerp is exact at the ends,
+    // monotone and finite for finite ends.
     for (std::size_t i = 0; i < n; ++i)
-      v[i] = min + (max - min) * (static_cast<double>(i) / denom);
+      v[i] = std::lerp(min, max, static_cast<double>(i) / denom);
   } else {
     // Interpolate the exponent so decades come out exact (pow(10, 5) == 1e5).
     const double a = std::log10(min);
     const double b = std::log10(max);
     for (std::size_t i = 0; i < n; ++i)
-      v[i] = std::pow(10.0, a + (b - a) * (static_cast<double>(i) / denom));
+      // The clamp keeps rounding of log10/pow inside [min, max] (pow(10, log10(max)) may
+      // round above max, which is inf for max near DBL_MAX).
+      v[i] = std::clamp(std::pow(10.0, a + (b - a) * (static_cast<double>(i) / denom)), min, max);
   }
   v.front() = min;
   v.back() = max;
