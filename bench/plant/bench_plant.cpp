@@ -1,6 +1,11 @@
 // Plant-only real-time factor on one core: one 1 ms step of the 6x4 on both thesis roads
 // (driver request held, all differentials open, wheels spinning on the low-mu section).
-//   cmake --build build --target bench_plant && build/bench/plant/bench_plant
+//   cmake --build build --target bench_plant && taskset -c 1 build/bench/plant/bench_plant
+// The "/iterations:20000" variants run a fixed number of steps for an instruction count
+// (less noisy than time on a shared machine):
+//   valgrind --tool=callgrind --toggle-collect='difflock::plant::Plant::step*'
+//     build/bench/plant/bench_plant --benchmark_filter='SplitMu/iterations'
+//   callgrind_annotate callgrind.out.<pid> | head   (instructions / 20000 = per step)
 #include <benchmark/benchmark.h>
 
 #include "difflock/plant/plant.hpp"
@@ -42,5 +47,9 @@ void BM_PlantStep_SplitMu_Locked(benchmark::State& s) {
 BENCHMARK(BM_PlantStep_SplitMu);
 BENCHMARK(BM_PlantStep_Gravel);
 BENCHMARK(BM_PlantStep_SplitMu_Locked);
+constexpr benchmark::IterationCount kCountedSteps = 20000;
+BENCHMARK(BM_PlantStep_SplitMu)->Iterations(kCountedSteps);
+BENCHMARK(BM_PlantStep_Gravel)->Iterations(kCountedSteps);
+BENCHMARK(BM_PlantStep_SplitMu_Locked)->Iterations(kCountedSteps);
 
 }  // namespace

@@ -1,7 +1,13 @@
 // Closed-loop real-time factor on one core (DESIGN.md section 8: >= 5 000x with the
 // controller; with `none` this is plant + driver + sensors + runner [+ logging]).
 //
-//   build/bench/sim/bench_sim --benchmark_counters_tabular=true
+//   taskset -c 1 build/bench/sim/bench_sim --benchmark_counters_tabular=true
+//
+// Instruction counts (less noisy than time on a shared machine): the "/iterations:" variants
+// run a fixed number of runs; sim_s is the simulated time they cover, so
+//   valgrind --tool=callgrind --toggle-collect='difflock::sim::run_closed_loop*'
+//     build/bench/sim/bench_sim --benchmark_filter='controlled/split_mu_smc/iterations'
+//   instructions per simulated ms = callgrind total / (1000 sim_s).
 //
 // RTF = simulated seconds per wall-clock second. World and controller are created once
 // and reused, as a sweep thread does; the run length is fixed at 20 s (the split-mu truck
@@ -100,10 +106,14 @@ void controlled(benchmark::State& state, const char* scenario, const char* contr
     simulated_s += r.metrics.t_final_s;
   }
   state.counters["RTF"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
+  state.counters["sim_s"] = simulated_s;
 }
 }  // namespace
 BENCHMARK_CAPTURE(controlled, split_mu_smc, "split-mu", "smc")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(controlled, gravel_smc, "gravel", "smc")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(controlled, split_mu_lqr, "split-mu", "lqr")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(controlled, gravel_mpc, "gravel", "mpc")->Unit(benchmark::kMillisecond);
+constexpr benchmark::IterationCount kCountedRuns = 3;
+BENCHMARK_CAPTURE(controlled, split_mu_smc, "split-mu", "smc")->Iterations(kCountedRuns);
+BENCHMARK_CAPTURE(controlled, gravel_smc, "gravel", "smc")->Iterations(kCountedRuns);
 #endif

@@ -16,18 +16,7 @@ void DelayLagActuator::reset(double value) noexcept {
   buf_.fill(v);
   head_ = 0;
   y_ = v;
-}
-
-double DelayLagActuator::step(double request) noexcept {
-  // Ring buffer of delay_+1 slots: the value written now is read delay_ steps later.
-  const int n = delay_ + 1;
-  buf_[static_cast<std::size_t>(head_)] = std::clamp(request, lo_, hi_);
-  if (++head_ == n) head_ = 0;
-  const double delayed = buf_[static_cast<std::size_t>(head_)];
-  double change = alpha_ * (delayed - y_);
-  if (max_change_ > 0.0) change = std::clamp(change, -max_change_, max_change_);
-  y_ = std::clamp(y_ + change, lo_, hi_);
-  return y_;
+  zeros_ = v == 0.0 ? delay_ + 1 : 0;
 }
 
 }  // namespace difflock::plant

@@ -125,6 +125,24 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
     set.S = S;
     set.A = A;
     set.P = A * M;
+    for (int c = 0; c <= nw_; ++c) {
+      const int col = c == 0 ? 0 : wshaft_[static_cast<std::size_t>(c - 1)];
+      for (int s = 0; s < ns; ++s)
+        set.Acol[static_cast<std::size_t>(c * kMaxShafts + s)] = A(s, col);
+    }
+  }
+  fixed_6x4_ = ns == 7 && nw_ == 4 && nd == 3;
+  {
+    const double m = truck.mass_kg, g = truck.gravity_mps2;
+    grade_force_N_ = m * g * sin_a_;
+    aero_coeff_ = 0.5 * truck.air_density_kgpm3 * truck.drag_area_m2;
+    for (int loose = 0; loose <= nw_; ++loose) {
+      const double crr =
+          truck.rolling_resistance_paved +
+          (truck.rolling_resistance_gravel - truck.rolling_resistance_paved) * loose / nw_;
+      crr_by_loose_[static_cast<std::size_t>(loose)] = crr;
+      roll_force_by_loose_N_[static_cast<std::size_t>(loose)] = crr * m * g * cos_a_;
+    }
   }
 
   const double h = cfg.h_s;
@@ -147,6 +165,15 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
         wk[static_cast<std::size_t>(w)] += sign / static_cast<double>(d.branch_wheels[b].size());
       }
     }
+    int n = 0;
+    for (int i = 0; i < nw_; ++i) {
+      if (wk[static_cast<std::size_t>(i)] == 0.0) continue;
+      dw_wheel_[static_cast<std::size_t>(k)][static_cast<std::size_t>(n)] = i;
+      dw_nz_weight_[static_cast<std::size_t>(k)][static_cast<std::size_t>(n)] =
+          wk[static_cast<std::size_t>(i)];
+      ++n;
+    }
+    dw_count_[static_cast<std::size_t>(k)] = n;
   }
   for (int i = 0; i < layout_.n_wheels(); ++i) {
     const int axle = layout_.wheel_axle[static_cast<std::size_t>(i)];
@@ -185,13 +212,6 @@ const Plant::ShaftMatrix& Plant::constraint_matrix(LockMask locks) const noexcep
 }
 const Plant::ShaftMatrix& Plant::null_space(LockMask locks) const noexcept {
   return sets_[locks].S;
-}
-
-double Plant::kinetic_energy() const noexcept {
-  double e = 0.5 * truck_.mass_kg * v_ * v_;
-  for (int s = 0; s < layout_.n_shafts; ++s)
-    e += 0.5 * J_[s] * omega_[s] * omega_[s];
-  return e;
 }
 
 void Plant::update_loads() noexcept {
@@ -275,6 +295,7 @@ void Plant::init_steady_state(double v_mps) {
   for (auto& b : brakes_)
     b.reset(0.0);
   crr_ = crr;
+  loose_ = loose;
   update_outputs();
   out_.T_engine_Nm = T_out;
   out_.engine_limit_Nm = limit;
@@ -318,33 +339,81 @@ void Plant::force_locks(LockMask locks) noexcept {
   out_.engine_limit_Nm = limit;
 }
 
+double Plant::engine_limit_Nm(double omega_out_radps) const noexcept {
+  // TruckParams::full_load_torque_Nm(rpm) * i_g * eta, the same expressions, starting the
+  // segment search at the last segment (the speed moves little per step).
+  const double rpm = omega_out_radps * i_g_ * 60.0 / kTwoPi;
+  const std::vector<double>& x = truck_.engine_curve_rpm;
+  const std::vector<double>& y = truck_.engine_curve_Nm;
+  const std::size_t n = x.size();
+  double T = 0.0;
+  if (n == 0 || rpm < x.front() || rpm > x.back()) {
+    T = 0.0;
+  } else {
+    std::size_t i = curve_seg_;
+    // Segment i is the first with rpm <= x[i] (what the linear search returns).
+    if (!(i >= 1 && i < n && rpm <= x[i] && (i == 1 || rpm > x[i - 1]))) {
+      for (i = 1; i < n; ++i) {
+        if (rpm <= x[i]) break;
+      }
+    }
+    if (i < n) {
+      curve_seg_ = i;
+      const double s = (rpm - x[i - 1]) / (x[i] - x[i - 1]);
+      T = y[i - 1] + s * (y[i] - y[i - 1]);
+    } else {
+      T = y.back();
+    }
+  }
+  return T * i_g_ * truck_.gearbox_efficiency;
+}
+
 PlantStatus Plant::step(const PlantInput& in) noexcept {
+  return fixed_6x4_ ? step_n<7, 4, 3>(in) : step_n<0, 0, 0>(in);
+}
+
+template <int NS>
+double Plant::kinetic_energy_n() const noexcept {
+  const int ns = NS > 0 ? NS : layout_.n_shafts;
+  const double* J = J_.data();
+  const double* w = omega_.data();
+  double e = 0.5 * truck_.mass_kg * v_ * v_;
+  for (int s = 0; s < ns; ++s)
+    e += 0.5 * J[s] * w[s] * w[s];
+  return e;
+}
+
+double Plant::kinetic_energy() const noexcept {
+  return kinetic_energy_n<0>();
+}
+
+template <int NS, int NW, int ND>
+PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   const double h = cfg_.h_s;
   const double r = truck_.wheel_radius_m;
-  const double g = truck_.gravity_mps2;
   const double m = truck_.mass_kg;
-  const int nw = nw_;
-  const int ns = layout_.n_shafts;
+  const int nw = NW > 0 ? NW : nw_;
+  const int ns = NS > 0 ? NS : layout_.n_shafts;
+  const int nd = ND > 0 ? ND : nd_;
+  double* w = omega_.data();
 
   // Actuators (held over the step).
-  const double rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
-  const double limit = truck_.full_load_torque_Nm(rpm) * i_g_ * truck_.gearbox_efficiency;
+  const double limit = engine_limit_Nm(w[0]);
   // Actuator outputs enter the step as the mean of their values at both ends (trapezoid:
   // second order for the smooth lag response instead of first order for a held value).
   const double engine_before = engine_.output();
   const double lagged = 0.5 * (engine_before + engine_.step(std::max(in.engine_request_Nm, 0.0)));
   const double Te = std::min(lagged, limit) - truck_.engine_drag_torque_Nm * i_g_;
-  double Tb[kMaxWheels];
   double Tb_applied[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const double brake_before = brakes_[k].output();
-    Tb[k] = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
+    const double Tb = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
     // Coulomb brake friction, regularized: full torque against the rotation above
     // brake_zero_speed, fading linearly to zero at standstill, so it can never reverse a
     // wheel (the stiffness T/(J w0) is kept well inside the explicit step's stability).
-    const double w = omega_[wshaft_[k]];
-    Tb_applied[k] = -Tb[k] * std::clamp(w / truck_.brake_zero_speed_radps, -1.0, 1.0);
+    Tb_applied[k] = -Tb * std::clamp(w[wshaft_[k]] / truck_.brake_zero_speed_radps, -1.0, 1.0);
+    out_.T_brake_Nm[k] = std::fabs(Tb_applied[k]);
   }
 
   // Shaft torques and the driveline step.
@@ -353,19 +422,16 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   // update is a sum of 1 + n_wheels columns of A (no general matrix-vector product).
   double w_old[kMaxShafts];
   for (int s = 0; s < ns; ++s)
-    w_old[s] = omega_[s];
+    w_old[s] = w[s];
   {
-    const double* A = set.A.data();
-    const Eigen::Index lda = set.A.rows();
-    double* w = omega_.data();
+    const double* A = set.Acol.data();
     const double c0 = h * Te;
     for (int s = 0; s < ns; ++s)
       w[s] += c0 * A[s];
     for (int i = 0; i < nw; ++i) {
       const auto k = static_cast<std::size_t>(i);
-      const int col = wshaft_[k];
       const double c = h * (Tb_applied[k] - F_[k] * r);
-      const double* a = A + col * lda;
+      const double* a = A + (i + 1) * kMaxShafts;
       for (int s = 0; s < ns; ++s)
         w[s] += c * a[s];
     }
@@ -373,23 +439,23 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   if (++steps_ % kProjectEvery == 0) {
     const double scale = std::max(omega_.cwiseAbs().maxCoeff(), 1.0);
     out_.constraint_drift = (set.C * omega_).cwiseAbs().maxCoeff() / scale;
-    const ShaftVector w = set.P * omega_;
-    omega_ = w;
+    const ShaftVector wp = set.P * omega_;
+    omega_ = wp;
+    w = omega_.data();
   }
 
   // Vehicle.
-  int loose = 0;
-  TrackPoint tps[kMaxWheels];
   double Ftot = 0.0;
   for (int i = 0; i < nw; ++i)
     Ftot += F_[static_cast<std::size_t>(i)];
   const double v_old = v_;
   double R = 0.0;
-  if (cfg_.grade_on) R += m * g * sin_a_;
+  if (cfg_.grade_on) R += grade_force_N_;
   if (cfg_.rolling_resistance_on) {
-    R += crr_ * m * g * cos_a_ * std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
+    R += roll_force_by_loose_N_[static_cast<std::size_t>(loose_)] *
+         std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
   }
-  if (cfg_.aero_on) R += 0.5 * truck_.air_density_kgpm3 * truck_.drag_area_m2 * v_ * std::fabs(v_);
+  if (cfg_.aero_on) R += aero_coeff_ * v_ * std::fabs(v_);
   v_ += h * (Ftot - R) / m;
   x_ += h * v_;
 
@@ -398,11 +464,11 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const int s = wshaft_[k];
-    const double wm = 0.5 * (w_old[s] + omega_[s]);
+    const double wm = 0.5 * (w_old[s] + w[s]);
     wb += Tb_applied[k] * wm;
     wt += -F_[k] * r * wm + F_[k] * 0.5 * (v_old + v_);
   }
-  out_.work_engine_J += h * Te * 0.5 * (w_old[0] + omega_[0]);
+  out_.work_engine_J += h * Te * 0.5 * (w_old[0] + w[0]);
   out_.work_brake_J += h * wb;
   out_.work_tire_J += h * wt;
   out_.work_resistance_J += -h * R * 0.5 * (v_old + v_);
@@ -410,7 +476,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   // Tires: loads with the previous step's acceleration, then the relaxation lag toward the
   // Magic Formula force at the new slip (exact exponential for a held target; one
   // exp per step, the time constant sigma / max(|v|, v_min) is the same for every tire).
-  update_loads();
+  const double drive = a_ + truck_.gravity_mps2 * sin_a_;
   const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
   // Relaxation time constant sigma / max(|v|, v_min). The floor v_min keeps the lag in
   // front of the (then very stiff, damper-like) regularized slip at standstill; without
@@ -418,36 +484,68 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
   // Known limitation: after a full stop the lagged force (tau = 1.2 s) rocks the truck.
   const double rate = vabs / truck_.relaxation_length_m;
   const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
+  int loose = 0;
+  double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    tps[k] = road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
-    loose += tps[k].loose ? 1 : 0;
-    const double kappa = (r * omega_[wshaft_[k]] - v_) / vabs;
-    const double Fss =
-        tps[k].mu * Fz_[k] * magic_formula_shape(tps[k].B, tps[k].C, tps[k].E, kappa);
+    Fz_[k] = std::max(fz_static_N_[k] + fz_transfer_kg_[k] * drive, 0.0);
+    const TrackPoint tp =
+        road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
+    loose += tp.loose ? 1 : 0;
+    const double wk = w[wshaft_[k]];
+    const double kappa = (r * wk - v_) / vabs;
+    const double Fss = tp.mu * Fz_[k] * magic_formula_shape(tp.B, tp.C, tp.E, kappa);
     F_[k] += blend * (Fss - F_[k]);
     out_.slip[k] = kappa;
-    out_.mu[k] = tps[k].mu;
-    out_.T_brake_Nm[k] = std::fabs(Tb_applied[k]);
+    out_.mu[k] = tp.mu;
+    out_.omega_radps[k] = wk;
+    out_.F_N[k] = F_[k];
+    out_.Fz_N[k] = Fz_[k];
+    yaw += (wside_[k] == 0 ? -F_[k] : F_[k]);
   }
-  crr_ = truck_.rolling_resistance_paved +
-         (truck_.rolling_resistance_gravel - truck_.rolling_resistance_paved) * loose / nw;
+  loose_ = loose;
+  crr_ = crr_by_loose_[static_cast<std::size_t>(loose)];
   a_ = (v_ - v_old) / h;
   t_ += h;
 
-  // Dog clutches on the wheel-speed differences.
-  update_outputs();
+  // Outputs (the per-wheel ones are written above), as update_outputs() writes them.
+  out_.t_s = t_;
+  out_.x_m = x_;
+  out_.v_mps = v_;
+  out_.a_mps2 = a_;
+  out_.n_wheels = nw;
+  out_.n_diffs = nd;
+  out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw;
+  out_.engine_speed_rpm = w[0] * i_g_ * 60.0 / kTwoPi;
+  out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
+  out_.locks = locks_;
+  for (int k = 0; k < nd; ++k) {
+    // The zero weights are left out: adding +-0 to a sum that starts at +0 changes nothing.
+    const auto kk = static_cast<std::size_t>(k);
+    double dw = 0.0;
+    for (int j = 0; j < dw_count_[kk]; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      dw += dw_nz_weight_[kk][jj] * out_.omega_radps[static_cast<std::size_t>(dw_wheel_[kk][jj])];
+    }
+    out_.speed_difference_radps[kk] = dw;
+  }
+  out_.kinetic_energy_J = kinetic_energy_n<NS>();
   out_.T_engine_Nm = Te;
   out_.engine_limit_Nm = limit;
+
+  // Dog clutches on the wheel-speed differences.
   LockMask next = locks_;
   double dws[kMaxDiffs] = {};
-  for (int k = 0; k < nd_; ++k) {
+  for (int k = 0; k < nd; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     const LockMask bit = LockMask{1} << k;
+    const bool request = (in.lock_request & bit) != 0;
+    // An open clutch without a request stays open (update() would change nothing).
+    if (!request && clutches_[kk].state() == ClutchState::open) continue;
     const ClutchState before = clutches_[kk].state();
     const double dw = out_.speed_difference_radps[kk];
     dws[kk] = dw;
-    const int change = clutches_[kk].update((in.lock_request & bit) != 0, dw, h);
+    const int change = clutches_[kk].update(request, dw, h);
     const ClutchState after = clutches_[kk].state();
     if (change > 0) {
       next |= bit;
@@ -464,7 +562,7 @@ PlantStatus Plant::step(const PlantInput& in) noexcept {
     const LockMask closing = next & ~locks_;
     double loss[kMaxDiffs] = {};
     apply_locks(next, loss);
-    for (int k = 0; k < nd_; ++k) {
+    for (int k = 0; k < nd; ++k) {
       if (closing & (LockMask{1} << k)) {
         log_.push({t_, k, ClutchEventKind::engaged, dws[static_cast<std::size_t>(k)],
                    loss[static_cast<std::size_t>(k)]});

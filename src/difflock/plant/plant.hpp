@@ -172,7 +172,20 @@ class Plant {
     ShaftMatrix S;  ///< null-space basis
     ShaftMatrix A;  ///< S (S^T M S)^-1 S^T: shaft accelerations per shaft torque
     ShaftMatrix P;  ///< A M: M-orthogonal projection onto the null space (impact)
+    /// The columns of A the step needs, contiguous: column 0 = shaft 0 (engine torque),
+    /// column 1 + i = wheel i's shaft; entry (c, s) at c * kMaxShafts + s (same values as A).
+    std::array<double, (kMaxWheels + 1) * kMaxShafts> Acol{};
   };
+  /// The step for NS shafts, NW wheels, ND differentials known at compile time (the 6x4
+  /// path, loops unrolled) or, with zeros, read from the layout (any tree). Both evaluate
+  /// the same expressions in the same order: the results are bit-identical.
+  template <int NS, int NW, int ND>
+  PlantStatus step_n(const PlantInput& in) noexcept;
+  template <int NS>
+  double kinetic_energy_n() const noexcept;
+  /// Full-load torque at the transmission output for a transmission-output speed
+  /// (TruckParams::full_load_torque_Nm * i_g * eta, searching from the last segment).
+  double engine_limit_Nm(double omega_out_radps) const noexcept;
   void apply_locks(LockMask new_locks, double* loss_per_diff) noexcept;
   void update_loads() noexcept;
   void update_outputs() noexcept;
@@ -208,6 +221,18 @@ class Plant {
   ClutchEventLog log_;
   PlantOutputs out_;
   long long steps_ = 0;
+  // Step constants precomputed at construction, each evaluated exactly as the step did.
+  bool fixed_6x4_ = false;      ///< 7 shafts, 4 wheels, 3 differentials: the unrolled step
+  int loose_ = 0;               ///< wheels on a loose surface (last step)
+  double grade_force_N_ = 0.0;  ///< m g sin(alpha) (used when grade_on)
+  double aero_coeff_ = 0.0;     ///< rho CdA / 2 (used when aero_on)
+  /// Rolling-resistance coefficient and crr m g cos(alpha) per number of loose wheels.
+  std::array<double, kMaxWheels + 1> crr_by_loose_{}, roll_force_by_loose_N_{};
+  mutable std::size_t curve_seg_ = 1;  ///< engine-curve segment of the last lookup
+  /// Clutch-signal weights without the zero entries (same order): wheel index, weight.
+  std::array<int, kMaxDiffs> dw_count_{};
+  std::array<std::array<int, kMaxWheels>, kMaxDiffs> dw_wheel_{};
+  std::array<std::array<double, kMaxWheels>, kMaxDiffs> dw_nz_weight_{};
 };
 
 }  // namespace difflock::plant

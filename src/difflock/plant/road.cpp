@@ -86,23 +86,6 @@ void to_config(const RoadParams& p, toml::table& o) {
   o.insert_or_assign("map_loose", p.map_loose);
 }
 
-double FrictionMap::mu_at(double d) const noexcept {
-  const std::size_t n = d_m.size();
-  if (n == 0) return 0.0;
-  if (!(d > d_m.front())) return mu.front();
-  if (d >= d_m.back()) return mu.back();
-  std::size_t i;
-  if (uniform) {
-    const double step = (d_m.back() - d_m.front()) / static_cast<double>(n - 1);
-    i = static_cast<std::size_t>((d - d_m.front()) / step);
-    if (i >= n - 1) i = n - 2;
-  } else {
-    i = static_cast<std::size_t>(std::upper_bound(d_m.begin(), d_m.end(), d) - d_m.begin()) - 1;
-  }
-  const double s = (d - d_m[i]) / (d_m[i + 1] - d_m[i]);
-  return mu[i] + s * (mu[i + 1] - mu[i]);
-}
-
 std::vector<double> gravel_profile(double mean, double stddev, double spacing_m, double length_m,
                                    int window, std::uint64_t seed) {
   const auto n = static_cast<std::size_t>(std::llround(length_m / spacing_m)) + 1;
@@ -231,18 +214,11 @@ Road::Road(const RoadParams& p, const std::filesystem::path& base_dir) : params_
   } else {
     throw InputError({"", 0, "road.type"}, "unknown road type '" + p.type + "'");
   }
-}
-
-TrackPoint Road::at(double d_m, Track track) const noexcept {
-  const int k = static_cast<int>(track);
-  const Surface& s = d_m < start_m_ ? approach_ : shape_[k];
-  TrackPoint tp;
-  tp.mu = d_m < start_m_ ? approach_.mu_peak : maps_[k].mu_at(d_m);
-  tp.B = s.B;
-  tp.C = s.C;
-  tp.E = s.E;
-  tp.loose = s.loose;
-  return tp;
+  for (FrictionMap& m : maps_) {
+    if (m.uniform && m.d_m.size() >= 2) {
+      m.step_m = (m.d_m.back() - m.d_m.front()) / static_cast<double>(m.d_m.size() - 1);
+    }
+  }
 }
 
 }  // namespace difflock::plant

@@ -15,6 +15,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -69,7 +70,26 @@ struct FrictionMap {
   std::vector<double> d_m;  ///< strictly increasing road distance
   std::vector<double> mu;   ///< peak friction at d_m
   bool uniform = false;     ///< d_m evenly spaced (fast lookup)
-  double mu_at(double d) const noexcept;
+  /// Uniform maps: the spacing (d_back - d_front) / (n - 1), cached by Road (0: computed
+  /// per lookup, same value).
+  double step_m = 0.0;
+  double mu_at(double d) const noexcept {
+    const std::size_t n = d_m.size();
+    if (n == 0) return 0.0;
+    if (!(d > d_m.front())) return mu.front();
+    if (d >= d_m.back()) return mu.back();
+    std::size_t i;
+    if (uniform) {
+      const double step =
+          step_m > 0.0 ? step_m : (d_m.back() - d_m.front()) / static_cast<double>(n - 1);
+      i = static_cast<std::size_t>((d - d_m.front()) / step);
+      if (i >= n - 1) i = n - 2;
+    } else {
+      i = static_cast<std::size_t>(std::upper_bound(d_m.begin(), d_m.end(), d) - d_m.begin()) - 1;
+    }
+    const double s = (d - d_m[i]) / (d_m[i + 1] - d_m[i]);
+    return mu[i] + s * (mu[i + 1] - mu[i]);
+  }
 };
 
 class Road {
@@ -82,7 +102,12 @@ class Road {
   double grade_rad() const noexcept { return grade_rad_; }
   double start_m() const noexcept { return start_m_; }
   /// Friction at road distance `d_m` on `track`. Allocation-free.
-  TrackPoint at(double d_m, Track track) const noexcept;
+  TrackPoint at(double d_m, Track track) const noexcept {
+    const int k = static_cast<int>(track);
+    const bool approach = d_m < start_m_;
+    const Surface& s = approach ? approach_ : shape_[k];
+    return {approach ? approach_.mu_peak : maps_[k].mu_at(d_m), s.B, s.C, s.E, s.loose};
+  }
   const FrictionMap& map(Track track) const noexcept { return maps_[static_cast<int>(track)]; }
   const RoadParams& params() const noexcept { return params_; }
 
