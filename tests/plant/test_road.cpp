@@ -2,9 +2,12 @@
 // reproducible from its seed, and each axle reads the map at its own position.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <vector>
 
+#include "difflock/plant/actuators.hpp"
 #include "difflock/plant/random.hpp"
 #include "difflock/plant/road.hpp"
 #include "difflock/plant/tire.hpp"
@@ -123,6 +126,63 @@ TEST(Tire, MagicFormulaPeakAndSteadySlip) {
   EXPECT_LT(k, k_peak);
   EXPECT_DOUBLE_EQ(magic_formula_shape(4, 2, 1, -0.2), -magic_formula_shape(4, 2, 1, 0.2));
   EXPECT_DOUBLE_EQ(slip_ratio(10.0, 0.5, 0.0, 0.5), 10.0);  // regularized at standstill
+}
+
+/// The peak search and bisection as they were before the coarse-to-fine scan (all 4000
+/// grid points, all 200 bisection steps).
+double slip_for_force_fraction_full_scan(const Surface& s, double fraction) {
+  double lo = 0.0, hi = 0.0, best_f = 0.0;
+  for (int i = 1; i <= 4000; ++i) {
+    const double k = 1e-3 * i;
+    const double f = magic_formula_shape(s.B, s.C, s.E, k);
+    if (f > best_f) {
+      best_f = f;
+      hi = k;
+    }
+  }
+  if (fraction >= 1.0) return hi;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (magic_formula_shape(s.B, s.C, s.E, mid) < fraction)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+TEST(Tire, SteadySlipSearchEqualsTheFullScanExactly) {
+  for (const char* name : kSurfaceNames) {
+    Surface s;
+    ASSERT_TRUE(builtin_surface(name, s));
+    for (int i = 0; i <= 400; ++i) {
+      const double fraction = i / 400.0 + (i % 7) * 1e-4;
+      EXPECT_EQ(slip_for_force_fraction(s, fraction),
+                slip_for_force_fraction_full_scan(s, fraction))
+          << name << " fraction " << fraction;
+    }
+  }
+}
+
+TEST(Actuators, IdleSkipGivesTheFullUpdatesResult) {
+  // From rest at zero, zero requests take the shortcut; the outputs of a later pulse must
+  // equal a plain reference of the same model (ring buffer, lag, rate limit, clamp).
+  const double h = 1e-3, lag = 0.03, rate = 2e5, hi = 2e4;
+  DelayLagActuator a(h, 0.01, lag, rate, 0.0, hi);
+  a.reset(0.0);
+  const int delay = a.delay_steps();
+  std::vector<double> line(static_cast<std::size_t>(delay + 1), 0.0);
+  std::size_t head = 0;
+  double y = 0.0;
+  const double alpha = 1.0 - std::exp(-h / lag), max_change = rate * h;
+  for (int k = 0; k < 400; ++k) {
+    const double request = (k >= 50 && k < 120) || (k >= 300 && k < 310) ? 15000.0 : 0.0;
+    line[head] = std::clamp(request, 0.0, hi);
+    head = (head + 1) % line.size();
+    const double change = std::clamp(alpha * (line[head] - y), -max_change, max_change);
+    y = std::clamp(y + change, 0.0, hi);
+    ASSERT_EQ(a.step(request), y) << "step " << k;
+  }
 }
 
 }  // namespace

@@ -7,7 +7,6 @@
 #include <cmath>
 
 #include "difflock/common/error.hpp"
-#include "difflock/plant/fast_math.hpp"
 #include "difflock/plant/tire.hpp"
 
 // Driveline dynamics in reduced coordinates.
@@ -484,7 +483,7 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   // it the wheel/tire mode is unstable for the explicit step (h * Ck r^2 / (J v) >> 2).
   // Known limitation: after a full stop the lagged force (tau = 1.2 s) rocks the truck.
   const double rate = vabs / truck_.relaxation_length_m;
-  const double blend = one_minus_exp_neg(h * rate);  // exact for the held target
+  const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
   int loose = 0;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {

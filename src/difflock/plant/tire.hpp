@@ -12,8 +12,6 @@
 #include <string>
 #include <string_view>
 
-#include "difflock/plant/fast_math.hpp"
-
 namespace difflock::plant {
 
 /// Shape coefficients of one surface and its peak friction coefficient (D).
@@ -35,19 +33,7 @@ inline constexpr const char* kSurfaceNames[] = {"dry", "wet", "snow", "ice", "gr
 /// Normalized Magic Formula: F_x / (mu_peak F_z) for slip `kappa` (odd in kappa).
 /// Exact shortcuts keep the step cheap: with E = 1 the argument is atan(B k) itself, and
 /// with C = 2, sin(2 atan u) = 2u / (1 + u^2) (ice, snow and gravel need one atan).
-/// atan and sin(C atan u) are the inline versions of fast_math.hpp: the result is within
-/// 2e-15 absolute / 4e-15 relative of the exact formula and within 5e-15 relative of
-/// magic_formula_shape_libm (libm itself: 1.8e-15 / 3.7e-15 from the exact one), bounds of
-/// tests/plant/test_fast_math.cpp over a dense slip sweep of every built-in surface.
 inline double magic_formula_shape(double B, double C, double E, double kappa) noexcept {
-  const double bk = B * kappa;
-  const double u = E == 1.0 ? fast_atan(bk) : bk - E * (bk - fast_atan(bk));
-  if (C == 2.0) return 2.0 * u / (1.0 + u * u);
-  return sin_c_atan(C, u);
-}
-
-/// The same formula with libm's atan and sin (the reference of the tests).
-inline double magic_formula_shape_libm(double B, double C, double E, double kappa) noexcept {
   const double bk = B * kappa;
   const double u = E == 1.0 ? std::atan(bk) : bk - E * (bk - std::atan(bk));
   if (C == 2.0) return 2.0 * u / (1.0 + u * u);
