@@ -7,8 +7,11 @@
 #   BUILD_DIR=... CTEST_ARGS="-R Plant" bash scripts/sanitize.sh
 # Allocation-counting tests keep working: under ASan the counter uses the sanitizer's
 # allocation hooks instead of replacing malloc (tests/support/alloc_counter.cpp).
-# Not rerun here: the soak (label soak: a Release-speed workload, scripts/soak.sh) and the
-# install test (label install: it builds an unsanitized consumer against these libraries).
+# Not rerun here: the soak (label soak: a Release-speed workload, scripts/soak.sh), the
+# install test (label install: it builds an unsanitized consumer against these libraries),
+# the Python report tests (label report: no C++ in them) and the whole 1 877-run study through
+# the CLI (StudyCli.WholeStudy*: 4 minutes under ASan; the same code runs here in the smaller
+# sweep, study-plan and CLI tests, and the whole study runs in the Release suite).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/check_build.sh
@@ -20,4 +23,4 @@ jobs=${JOBS:-$(nproc)}
 check_build_configure
 cmake --build "$check_build_dir" --parallel "$jobs"
 ctest --test-dir "$check_build_dir" --output-on-failure --parallel "$jobs" \
-  --label-exclude "soak|install" ${CTEST_ARGS:-}
+  --label-exclude "soak|install|report" --exclude-regex "StudyCli\.WholeStudy" ${CTEST_ARGS:-}

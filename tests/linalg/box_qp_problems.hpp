@@ -5,10 +5,10 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
-#include <vector>
 
 namespace difflock::linalg::testing {
 
@@ -167,20 +167,27 @@ struct OracleResult {
 /// feasible, and the set of the true minimizer reproduces it to rounding, so the result is
 /// the global minimizer with no feasibility tolerance involved; the test also asserts its
 /// residual is at rounding level.
-/// Dynamic-size (see random_spd_dynamic): one instantiation serves every problem size.
+/// Sizes up to kMaxOracleSize share one instantiation (see random_spd_dynamic), and the
+/// bounded dynamic sizes keep the 3ᴺ inner solves off the heap: under ASan a heap
+/// allocation per candidate made the N = 6 case take minutes.
+inline constexpr int kMaxOracleSize = 8;
+using OracleMatrix =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxOracleSize, kMaxOracleSize>;
+using OracleVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxOracleSize, 1>;
+
 struct DynamicOracleResult {
-  Eigen::VectorXd x;
+  OracleVector x;
   double objective = std::numeric_limits<double>::infinity();
   double residual = std::numeric_limits<double>::infinity();
   int feasible_sets = 0;
 };
 
-inline DynamicOracleResult brute_force_dynamic(const Eigen::MatrixXd& H, const Eigen::VectorXd& f,
-                                               const Eigen::VectorXd& lower,
-                                               const Eigen::VectorXd& upper) {
+inline DynamicOracleResult brute_force_dynamic(const OracleMatrix& H, const OracleVector& f,
+                                               const OracleVector& lower,
+                                               const OracleVector& upper) {
   const int n = static_cast<int>(f.size());
-  const auto residual = [&](const Eigen::VectorXd& x) {
-    const Eigen::VectorXd g = H * x + f;
+  const auto residual = [&](const OracleVector& x) {
+    const OracleVector g = H * x + f;
     double r = 0.0;
     for (int i = 0; i < n; ++i) {
       const double c = std::clamp(x(i) - g(i), lower(i), upper(i));
@@ -189,12 +196,12 @@ inline DynamicOracleResult brute_force_dynamic(const Eigen::MatrixXd& H, const E
     return r;
   };
   DynamicOracleResult best;
-  best.x = Eigen::VectorXd::Zero(n);
+  best.x = OracleVector::Zero(n);
   int codes = 1;
   for (int i = 0; i < n; ++i)
     codes *= 3;
-  std::vector<int> side(static_cast<std::size_t>(n)), free_idx(static_cast<std::size_t>(n));
-  Eigen::VectorXd x(n);
+  std::array<int, kMaxOracleSize> side{}, free_idx{};
+  OracleVector x(n);
   for (int code = 0; code < codes; ++code) {
     int c = code;
     bool valid = true;
@@ -213,8 +220,8 @@ inline DynamicOracleResult brute_force_dynamic(const Eigen::MatrixXd& H, const E
     }
     if (!valid) continue;
     if (k > 0) {
-      Eigen::MatrixXd Hff(k, k);
-      Eigen::VectorXd rhs(k);
+      OracleMatrix Hff(k, k);
+      OracleVector rhs(k);
       for (int a = 0; a < k; ++a) {
         const int ia = free_idx[static_cast<std::size_t>(a)];
         double s = -f(ia);
@@ -225,7 +232,7 @@ inline DynamicOracleResult brute_force_dynamic(const Eigen::MatrixXd& H, const E
         for (int b = 0; b < k; ++b)
           Hff(a, b) = H(ia, free_idx[static_cast<std::size_t>(b)]);
       }
-      const Eigen::VectorXd z = Hff.ldlt().solve(rhs);
+      const OracleVector z = Hff.ldlt().solve(rhs);
       bool inside = true;
       for (int a = 0; a < k; ++a) {
         const int i = free_idx[static_cast<std::size_t>(a)];
@@ -252,6 +259,7 @@ inline DynamicOracleResult brute_force_dynamic(const Eigen::MatrixXd& H, const E
 
 template <int N>
 OracleResult<N> brute_force(const BoxQpProblem<N>& p) {
+  static_assert(N <= kMaxOracleSize, "raise kMaxOracleSize");
   const DynamicOracleResult d = brute_force_dynamic(p.H, p.f, p.lower, p.upper);
   OracleResult<N> r;
   r.x = d.x;
