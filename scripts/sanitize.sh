@@ -5,6 +5,10 @@
 # fuzz targets (scripts/lib/check_build.sh); scripts/fuzz.sh reuses it.
 #   bash scripts/sanitize.sh                 # build-check/, all tests (CI)
 #   BUILD_DIR=... CTEST_ARGS="-R Plant" bash scripts/sanitize.sh
+#   SANITIZE_TARGETS="test_plant fuzz_mu_map" bash scripts/sanitize.sh   # only these targets
+# CI (.ci/run) passes the run-time core's tests (QP, estimator, supervisor, controllers,
+# ECU, plant step, faults, closed loop) and the fuzz targets: the whole suite's second build
+# does not fit CI's 15 minutes after the Release build on 2 cores (measured: 1 100 s).
 # Allocation-counting tests keep working: under ASan the counter uses the sanitizer's
 # allocation hooks instead of replacing malloc (tests/support/alloc_counter.cpp).
 # Not rerun here: the soak (label soak: a Release-speed workload, scripts/soak.sh), the
@@ -21,6 +25,13 @@ if [ "${SKIP_SETUP:-0}" != 1 ]; then
 fi
 jobs=${JOBS:-$(nproc)}
 check_build_configure
-cmake --build "$check_build_dir" --parallel "$jobs"
+exclude="StudyCli\.WholeStudy"
+if [ -n "${SANITIZE_TARGETS:-}" ]; then
+  # shellcheck disable=SC2086
+  cmake --build "$check_build_dir" --parallel "$jobs" --target $SANITIZE_TARGETS
+  exclude="$exclude|_NOT_BUILT"  # executables outside the list register a placeholder test
+else
+  cmake --build "$check_build_dir" --parallel "$jobs"
+fi
 ctest --test-dir "$check_build_dir" --output-on-failure --parallel "$jobs" \
-  --label-exclude "soak|install|report" --exclude-regex "StudyCli\.WholeStudy" ${CTEST_ARGS:-}
+  --label-exclude "soak|install|report" --exclude-regex "$exclude" ${CTEST_ARGS:-}
