@@ -1,6 +1,7 @@
 // Fault handling closed loop (issue 7 item 2): each fault of [faults] (sim/faults.hpp) on the
 // real plant with the SMC on split-mu, asserting the safe outcome:
-//  - the run ends aborted with the expected reason, and metrics.json says so ("failure");
+//  - the run ends aborted with the expected reason, and metrics.json says so ("abort_reason",
+//    and "failure" unless every clutch had engaged before the abort);
 //  - at the abort tick (the last trace row: the runner stops after it) the brake requests
 //    are 0 and the engine is back with the driver (override off, command = driver request):
 //    released within the tick that detected the fault;
@@ -166,17 +167,18 @@ FaultRun run_with(const std::vector<std::string>& faults, const std::string& con
 }
 
 /// The run aborted with `reason` after `t_fault_s` (within `max_delay_s`), metrics.json's
-/// "failure" names it, and at the abort tick the brakes are released and the engine is the
-/// driver's. Returns the detection delay.
+/// "abort_reason" (and "failure", for a run that did not synchronize) names it, and at the abort
+/// tick the brakes are released and the engine is the driver's. Returns the detection delay.
 double expect_safe_abort(const FaultRun& fr, AbortReason reason, double t_fault_s,
                          double max_delay_s, const std::string& what) {
   const sim::Metrics& m = fr.result.metrics;
   EXPECT_EQ(m.end, sim::EndReason::aborted) << what << ": " << sim::failure_reason(m);
   EXPECT_EQ(m.abort_reason, reason) << what << ": " << sim::failure_reason(m);
   const nlohmann::json j = sim::to_json(m);
+  EXPECT_EQ(j["abort_reason"], sim::abort_reason_name(reason)) << what;
   if (m.synchronized) {
     // Only possible with a silent lock switch: the clutches did engage, so metrics.json
-    // reports the run synchronized (failure null); the ECU's abort is in Metrics only.
+    // reports the run synchronized (failure null) and the abort in abort_reason.
     EXPECT_EQ(reason, AbortReason::lock_switch_fault) << what;
     EXPECT_TRUE(j["failure"].is_null()) << what;
   } else {
@@ -374,6 +376,7 @@ TEST(FaultHandling, SimulateWritesTheAbortReasonToMetricsJson) {
   std::ifstream f(dir / "out" / "metrics.json");
   const nlohmann::json j = nlohmann::json::parse(f);
   EXPECT_EQ(j["failure"], "aborted:actuator_fault");
+  EXPECT_EQ(j["abort_reason"], "actuator_fault");
   EXPECT_EQ(j["synchronized"], false);
 }
 

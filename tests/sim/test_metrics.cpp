@@ -84,10 +84,11 @@ TEST(Metrics, JsonKeysAndNulls) {
   for (const char* key :
        {"synchronized", "failure", "t_start_s", "t_end_s", "t_sync_s", "v_loss_mps",
         "jerk_rms_mps3", "brake_impulse_Nms", "engine_impulse_Nms", "lock_times_s",
-        "shock_energy_J", "peak_yaw_moment_Nm", "peak_brake_torque_Nm"}) {
+        "shock_energy_J", "peak_yaw_moment_Nm", "peak_brake_torque_Nm", "abort_reason"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_EQ(j.size(), 13u);
+  EXPECT_EQ(j.size(), 14u);
+  EXPECT_TRUE(j["abort_reason"].is_null());
   EXPECT_EQ(j["failure"], "never_activated");
   EXPECT_TRUE(j["t_sync_s"].is_null());
   EXPECT_TRUE(j["lock_times_s"]["iw_rear"].is_null());
@@ -96,6 +97,9 @@ TEST(Metrics, JsonKeysAndNulls) {
   m.end = sim::EndReason::aborted;
   m.abort_reason = difflock::control::AbortReason::wheel_speed_fault;
   EXPECT_EQ(sim::failure_reason(m), "aborted:wheel_speed_fault");
+  EXPECT_EQ(sim::to_json(m)["abort_reason"], "wheel_speed_fault");
+  // All clutches engaged before the abort: not a failure, but the reason is still reported.
   m.synchronized = true;
   EXPECT_TRUE(sim::to_json(m)["failure"].is_null());
+  EXPECT_EQ(sim::to_json(m)["abort_reason"], "wheel_speed_fault");
 }

@@ -83,6 +83,11 @@ nlohmann::json to_json(const Metrics& m) {
   j["synchronized"] = m.synchronized;
   const std::string f = failure_reason(m);
   j["failure"] = f.empty() ? nlohmann::json(nullptr) : nlohmann::json(f);
+  // Separate from `failure`: a supervisor abort after every clutch engaged (a lock switch that
+  // never reports) leaves a synchronized run whose failure is null.
+  j["abort_reason"] = m.end == EndReason::aborted
+                          ? nlohmann::json(abort_reason_name(m.abort_reason))
+                          : nlohmann::json(nullptr);
   j["t_start_s"] = num(m.t_start_s);
   j["t_end_s"] = num(m.t_end_s);
   j["t_sync_s"] = num(m.t_sync_s);

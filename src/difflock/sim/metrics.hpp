@@ -81,7 +81,8 @@ const char* abort_reason_name(control::AbortReason r) noexcept;
 /// Name of a phase ("inactive", "sync_ia", "sync_iw", "done", "aborted").
 const char* phase_name(control::Phase p) noexcept;
 
-/// metrics.json contents, keys exactly as DESIGN.md §6; NaN -> null.
+/// metrics.json contents, keys as DESIGN.md §6 plus `abort_reason` (null unless the supervisor
+/// aborted the run, else abort_reason_name(), also for a run that synchronized first); NaN -> null.
 nlohmann::json to_json(const Metrics& m);
 
 /// Online accumulation of the window metrics at the plant step (no trace needed).

@@ -83,7 +83,8 @@ const std::vector<std::string>& metric_columns() {
                                              "lock_times_s.iw_rear",
                                              "shock_energy_J",
                                              "peak_yaw_moment_Nm",
-                                             "peak_brake_torque_Nm"};
+                                             "peak_brake_torque_Nm",
+                                             "abort_reason"};
   return cols;
 }
 
