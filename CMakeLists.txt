@@ -18,6 +18,7 @@ set(DIFFLOCK_SANITIZE "" CACHE STRING
 option(DIFFLOCK_CHECK_INVARIANTS
        "Check run-time invariants on every tick even when NDEBUG is set" OFF)
 option(DIFFLOCK_PCH "Precompile Eigen and GoogleTest headers (cuts the build time)" ON)
+option(DIFFLOCK_UNITY "Compile each library module as one unity translation unit (cuts the build time)" ON)
 option(DIFFLOCK_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

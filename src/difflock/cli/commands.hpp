@@ -18,8 +18,9 @@ using Action = std::function<int()>;
 
 /// Exit statuses of the executable.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;   ///< a run failed for a reason other than input
-inline constexpr int kExitBadInput = 2;  ///< bad flags, files, keys or values
+inline constexpr int kExitFailure = 1;        ///< a run failed for a reason other than input
+inline constexpr int kExitBadInput = 2;       ///< bad flags, files, keys or values
+inline constexpr int kExitInterrupted = 130;  ///< SIGINT during a sweep or study (128 + SIGINT)
 
 // One registration function per subcommand file; main.cpp calls each of them.
 void add_analyze(CLI::App& app, Action& action);

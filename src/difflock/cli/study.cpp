@@ -28,8 +28,6 @@ struct StudyOptions {
   bool report = true;
 };
 
-constexpr int kExitInterrupted = 130;
-
 int run_study(const StudyOptions& o) {
   StagedOutputDir out(o.out);
   const study::StudyDefinition def;

@@ -34,8 +34,6 @@ struct SweepOptions {
   std::string out;
 };
 
-constexpr int kExitInterrupted = 130;  // 128 + SIGINT, the shell convention
-
 std::string index3(std::size_t i) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%03zu", i);

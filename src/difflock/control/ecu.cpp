@@ -7,10 +7,6 @@
 
 namespace difflock::control {
 
-namespace {
-constexpr int kLockedLayout[3] = {0, 2, 3};
-}
-
 estimation::TransformedModel ecu_model(const estimation::VehicleParams& vehicle, bool ia_locked) {
   return estimation::derived_six_by_four_model(vehicle, ia_locked);
 }
@@ -143,9 +139,9 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
     } else {
       ControlProblem<3> p;
       for (int i = 0; i < 3; ++i) {
-        p.omega(i) = est.omega(kLockedLayout[i]);
-        p.force(i) = est.force(kLockedLayout[i]);
-        p.ref(i) = sup.ref(kLockedLayout[i]);
+        p.omega(i) = est.omega(estimation::kLockedKeep[i]);
+        p.force(i) = est.force(estimation::kLockedKeep[i]);
+        p.ref(i) = sup.ref(estimation::kLockedKeep[i]);
       }
       p.ref_avg_rate = sup.ref_avg_rate;
       p.u_min = lo;

@@ -9,7 +9,6 @@ namespace difflock::control {
 
 namespace {
 constexpr int kOpenLayout[4] = {0, 1, 2, 3};
-constexpr int kLockedLayout[3] = {0, 2, 3};
 }  // namespace
 
 LqrDesign design_lqr(const estimation::TransformedModel& model, const LqrTuning& t) {
@@ -103,7 +102,7 @@ StepInfo LqrController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
 
 StepInfo LqrController::step(const ControlProblem<3>& p, Vec5& u) noexcept {
   xi_(1) = 0.0;  // no ia integral with the IA locked
-  const StepInfo info = run<3>(p, c3_, ff3_, kLockedLayout, u);
+  const StepInfo info = run<3>(p, c3_, ff3_, estimation::kLockedKeep, u);
   check_request(p.u_min, p.u_max, u);
   return info;
 }

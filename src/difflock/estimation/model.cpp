@@ -61,7 +61,7 @@ TransformedModel six_by_four_model(const VehicleParams& p, bool ia_locked) {
     return m;
   }
   // IA locked: the ia row/column drop out (ω_ia ≡ 0 and F_ia is unobservable, (3.17)).
-  const int keep[3] = {0, 2, 3};
+  const auto& keep = kLockedKeep;
   m.B_t.resize(3, kInputs);
   m.G_t = Eigen::MatrixXd::Zero(3, 3);
   m.W.resize(4, 3);

@@ -38,6 +38,10 @@ inline constexpr int kWheels = 4;
 /// Transformed-state counts of the two configurations.
 inline constexpr int kOpenStates = 4;
 inline constexpr int kLockedStates = 3;
+/// Indices of the open layout's ω̃ (and F̃) that the IA-locked layout keeps, in order: ω_ia
+/// and F_ia drop out (ω_ia ≡ 0, F_ia unobservable (3.17)). One definition for the estimator,
+/// the controllers and the ECU, which all map between the two layouts.
+inline constexpr int kLockedKeep[kLockedStates] = {0, 2, 3};
 
 /// One configuration of the transformed model (see the header comment).
 struct TransformedModel {

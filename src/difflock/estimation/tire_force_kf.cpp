@@ -13,9 +13,6 @@ namespace difflock::estimation {
 
 namespace {
 
-// Indices of the open layout kept by the locked layout (ω_ia and F_ia drop out).
-constexpr int kKeptDiff[3] = {0, 2, 3};
-
 void check_tuning(const EstimatorTuning& t) {
   auto bad = [](double x, bool strictly) {
     return !std::isfinite(x) || x < 0.0 || (strictly && x == 0.0);
@@ -48,7 +45,7 @@ EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p
 
   d.Qn = Eigen::MatrixXd::Zero(ns, ns);
   for (int i = 0; i < n; ++i) {
-    const int full = model.ia_locked ? kKeptDiff[i] : i;
+    const int full = model.ia_locked ? kLockedKeep[i] : i;
     d.Qn(i, i) = t.q_omega[static_cast<std::size_t>(full)];
     d.Qn(n + 1 + i, n + 1 + i) = t.q_force[static_cast<std::size_t>(full)];
   }
@@ -152,7 +149,7 @@ void TireForceEstimator::initialize(const Eigen::Matrix<double, kWheels + 1, 1>&
   x_open_(5) = f_avg;
   x_locked_.setZero();
   for (int i = 0; i < 3; ++i)
-    x_locked_(i) = w(kKeptDiff[i]);
+    x_locked_(i) = w(kLockedKeep[i]);
   x_locked_(3) = y(kWheels);
   x_locked_(4) = f_avg;
   y_prev_ = y;
@@ -170,8 +167,8 @@ void TireForceEstimator::publish(double grade_accel) noexcept {
     est_.omega.setZero();
     est_.force.setZero();
     for (int i = 0; i < 3; ++i) {
-      est_.omega(kKeptDiff[i]) = x_locked_(i);
-      est_.force(kKeptDiff[i]) = x_locked_(4 + i);
+      est_.omega(kLockedKeep[i]) = x_locked_(i);
+      est_.force(kLockedKeep[i]) = x_locked_(4 + i);
     }
     est_.speed_mps = x_locked_(3);
   }
@@ -197,15 +194,15 @@ EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels +
   if (ia_locked != ia_locked_) {
     if (ia_locked) {  // drop ω_ia (index 1) and F_ia (index 6); carry the rest
       for (int i = 0; i < 3; ++i) {
-        x_locked_(i) = x_open_(kKeptDiff[i]);
-        x_locked_(4 + i) = x_open_(5 + kKeptDiff[i]);
+        x_locked_(i) = x_open_(kLockedKeep[i]);
+        x_locked_(4 + i) = x_open_(5 + kLockedKeep[i]);
       }
       x_locked_(3) = x_open_(4);
     } else {  // append ω_ia and F_ia at zero
       x_open_.setZero();
       for (int i = 0; i < 3; ++i) {
-        x_open_(kKeptDiff[i]) = x_locked_(i);
-        x_open_(5 + kKeptDiff[i]) = x_locked_(4 + i);
+        x_open_(kLockedKeep[i]) = x_locked_(i);
+        x_open_(5 + kLockedKeep[i]) = x_locked_(4 + i);
       }
       x_open_(4) = x_locked_(3);
     }
