@@ -104,4 +104,24 @@ void safe_output(const Vec5& u_min, const Vec5& u_max, Vec5& u) noexcept;
 StepInfo output_from_qp(const linalg::BoxQpResult<kInputs>& res, const Vec5& u_min,
                         const Vec5& u_max, Vec5& u) noexcept;
 
+/// The box QP of a QP-based controller (MPC, SMC) with its warm start. A warm start is only
+/// meaningful within one configuration: H and f change when the IA locks or opens, so the
+/// first step after a switch starts cold.
+class WarmStartedQp {
+ public:
+  /// Called at the start of every step with its configuration: drops the warm start if the
+  /// last step was in the other one (also when the step then rejects its problem).
+  void select(bool ia_locked) noexcept {
+    if (ia_locked != last_locked_) qp_.reset();
+    last_locked_ = ia_locked;
+  }
+  linalg::BoxQpSolver<kInputs>& solver() noexcept { return qp_; }
+  /// Drops the warm start (a new activation).
+  void reset() noexcept { qp_.reset(); }
+
+ private:
+  linalg::BoxQpSolver<kInputs> qp_;
+  bool last_locked_ = false;
+};
+
 }  // namespace difflock::control

@@ -37,20 +37,18 @@ StepInfo MpcController::run(const ControlProblem<N>& p, const Config<N>& c, Vec5
   }
   const Eigen::Matrix<double, N, 1> pred = p.omega + c.G_d * p.force - p.ref;
   const Vec5 f = c.M * pred;
-  return output_from_qp(qp_.solve(c.H, f, p.u_min, p.u_max), p.u_min, p.u_max, u);
+  return output_from_qp(qp_.solver().solve(c.H, f, p.u_min, p.u_max), p.u_min, p.u_max, u);
 }
 
 StepInfo MpcController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
-  if (last_locked_) qp_.reset();
-  last_locked_ = false;
+  qp_.select(false);
   const StepInfo info = run<4>(p, c4_, u);
   check_request(p.u_min, p.u_max, u);
   return info;
 }
 
 StepInfo MpcController::step(const ControlProblem<3>& p, Vec5& u) noexcept {
-  if (!last_locked_) qp_.reset();
-  last_locked_ = true;
+  qp_.select(true);
   const StepInfo info = run<3>(p, c3_, u);
   check_request(p.u_min, p.u_max, u);
   return info;

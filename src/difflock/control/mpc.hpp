@@ -38,8 +38,7 @@ class MpcController final : public SyncController {
   StepInfo run(const ControlProblem<N>& p, const Config<N>& c, Vec5& u) noexcept;
   Config<4> c4_;
   Config<3> c3_;
-  linalg::BoxQpSolver<kInputs> qp_;
-  bool last_locked_ = false;
+  WarmStartedQp qp_;
 };
 
 }  // namespace difflock::control

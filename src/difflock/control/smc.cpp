@@ -42,20 +42,18 @@ StepInfo SmcController::run(const ControlProblem<N>& p, const Config<N>& c, Vec5
     rhs(i) += c.k(i) * std::clamp(s, -1.0, 1.0);
   }
   const Vec5 f = c.M * rhs;
-  return output_from_qp(qp_.solve(c.H, f, p.u_min, p.u_max), p.u_min, p.u_max, u);
+  return output_from_qp(qp_.solver().solve(c.H, f, p.u_min, p.u_max), p.u_min, p.u_max, u);
 }
 
 StepInfo SmcController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
-  if (last_locked_) qp_.reset();
-  last_locked_ = false;
+  qp_.select(false);
   const StepInfo info = run<4>(p, c4_, u);
   check_request(p.u_min, p.u_max, u);
   return info;
 }
 
 StepInfo SmcController::step(const ControlProblem<3>& p, Vec5& u) noexcept {
-  if (!last_locked_) qp_.reset();
-  last_locked_ = true;
+  qp_.select(true);
   const StepInfo info = run<3>(p, c3_, u);
   check_request(p.u_min, p.u_max, u);
   return info;

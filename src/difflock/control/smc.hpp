@@ -43,8 +43,7 @@ class SmcController final : public SyncController {
   double inv_phi_;
   Config<4> c4_;
   Config<3> c3_;
-  linalg::BoxQpSolver<kInputs> qp_;
-  bool last_locked_ = false;
+  WarmStartedQp qp_;
 };
 
 }  // namespace difflock::control
