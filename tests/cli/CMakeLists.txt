@@ -1,5 +1,5 @@
 # End-to-end input validation through the real `difflock` binary (issue 7 item 1): every
 # kind of bad input exits with status 2, one message naming file, line and key, and
 # leaves no output behind.
-difflock_add_test(NAME test_cli_bad_input SOURCES test_bad_input.cpp)
+difflock_add_test(NAME test_cli_bad_input SOURCES test_bad_input.cpp LIBS difflock::test_support)
 add_dependencies(test_cli_bad_input difflock_cli)

@@ -8,27 +8,21 @@
 // Complements tests/sim/test_simulate_cli.cpp (which covers a first set of simulate
 // errors): here every module's table and every reader is visited.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
+
+#include "difflock/test/cli_runner.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kBinary = fs::path(DIFFLOCK_BINARY_DIR) / "difflock";
-
-struct Outcome {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = difflock::test::CliOutcome;
+using difflock::test::read_file;
+using difflock::test::write_file;
 
 fs::path work_dir() {
   const fs::path d = fs::path(DIFFLOCK_BINARY_DIR) / "test_cli_bad_input" /
@@ -38,28 +32,8 @@ fs::path work_dir() {
   return d;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void write(const fs::path& p, const std::string& text) {
-  std::ofstream(p, std::ios::binary) << text;
-}
-
 Outcome run(const fs::path& dir, const std::string& args) {
-  const fs::path out = dir / "stdout.txt";
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd =
-      kBinary.string() + " " + args + " > " + out.string() + " 2> " + err.string();
-  const int raw = std::system(cmd.c_str());
-  Outcome o;
-  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  o.out = read(out);
-  o.err = read(err);
-  return o;
+  return difflock::test::run_difflock(dir, args);
 }
 
 /// Entries a failed command may have left in `dir`: the output directory itself or a
@@ -101,6 +75,7 @@ const KeyCase kKeyCases[] = {
     {"driver", "kp_Nm_per_mps", "kp_Nm_per_mp", "1000.0"},
     {"sensors", "speed_noise_mps", "speed_noise_ms", "0.02"},
     {"clutch", "t_engage_s", "t_engage", "0.2"},
+    {"monitor", "brake_extra_Nm", "brake_extra_N", "4000.0"},
 };
 
 }  // namespace
@@ -109,8 +84,8 @@ TEST(CliBadInput, MisspeltKeyInAFileNamesFileLineKeyAndTheClosestKey) {
   const fs::path d = work_dir();
   for (const KeyCase& c : kKeyCases) {
     const std::string name = std::string("typo_") + c.table + ".toml";
-    write(d / name, std::string("base = \"split-mu\"\n\n[") + c.table + "]\n" + c.typo + " = " +
-                        c.value + "\n");
+    write_file(d / name, std::string("base = \"split-mu\"\n\n[") + c.table + "]\n" + c.typo +
+                             " = " + c.value + "\n");
     expect_rejected(d, "--scenario " + (d / name).string(),
                     (d / name).string() + ":4: key '" + c.table + "." + c.typo +
                         "': unknown key (did you mean '" + c.good + "'?)");
@@ -128,17 +103,17 @@ TEST(CliBadInput, MisspeltKeyInSetNamesSetAndTheClosestKey) {
 
 TEST(CliBadInput, MisspeltTableIsRejectedWithAHint) {
   const fs::path d = work_dir();
-  write(d / "table.toml", "base = \"gravel\"\n[truk]\nmass_kg = 26000.0\n");
+  write_file(d / "table.toml", "base = \"gravel\"\n[truk]\nmass_kg = 26000.0\n");
   expect_rejected(d, "--scenario " + (d / "table.toml").string(), "did you mean 'truck'");
   expect_rejected(d, "--set sensor.seed=3", "did you mean 'sensors'");
 }
 
 TEST(CliBadInput, WrongTypesAndRangesAreLocated) {
   const fs::path d = work_dir();
-  write(d / "types.toml", "base = \"split-mu\"\n[sim]\nend_on_lock = \"yes\"\n");
+  write_file(d / "types.toml", "base = \"split-mu\"\n[sim]\nend_on_lock = \"yes\"\n");
   expect_rejected(d, "--scenario " + (d / "types.toml").string(),
                   (d / "types.toml").string() + ":3: key 'sim.end_on_lock'");
-  write(d / "array.toml", "base = \"split-mu\"\n[truck]\ngear_ratios = [\"a\", 2.0]\n");
+  write_file(d / "array.toml", "base = \"split-mu\"\n[truck]\ngear_ratios = [\"a\", 2.0]\n");
   expect_rejected(d, "--scenario " + (d / "array.toml").string(),
                   (d / "array.toml").string() + ":3: key 'truck.gear_ratios'");
   expect_rejected(d, "--set sensors.seed=-1", "--set:1: key 'sensors.seed'");
@@ -147,11 +122,16 @@ TEST(CliBadInput, WrongTypesAndRangesAreLocated) {
   expect_rejected(d, "--set sim.duration_s=inf", "--set:1: key 'sim.duration_s'");
   expect_rejected(d, "--set clutch.t_engage_s=-0.1", "--set:1: key 'clutch.t_engage_s'");
   expect_rejected(d, "--set truck=5", "--set");
+  expect_rejected(d, "--set monitor.engine_persist_s=0", "--set:1: key 'monitor.engine_persist_s'");
+  expect_rejected(d, "--set monitor.enabled=1", "--set:1: key 'monitor.enabled'");
+  // The brake statistic's ring buffer holds 128 ECU ticks: a window of 2 s does not fit.
+  expect_rejected(d, "--set monitor.brake_window_s=2.0",
+                  "--set:1: key 'monitor.brake_window_s': must span 4..128 ECU ticks");
 }
 
 TEST(CliBadInput, UnknownBaseAndMissingFile) {
   const fs::path d = work_dir();
-  write(d / "base.toml", "base = \"splitmu\"\n");
+  write_file(d / "base.toml", "base = \"splitmu\"\n");
   expect_rejected(d, "--scenario " + (d / "base.toml").string(), "did you mean 'split-mu'");
   expect_rejected(d, "--scenario " + (d / "absent.toml").string(), "absent.toml");
 }
@@ -181,24 +161,24 @@ TEST(CliBadInput, BadMuMapsNameTheCsvFileLineAndColumn) {
   };
   for (const MapCase& c : cases) {
     const std::string toml = std::string(c.name) + ".toml";
-    write(d / c.name, c.csv);
-    write(d / toml, std::string("base = \"split-mu\"\n[road]\ntype = \"map\"\nmap_file = \"") +
-                        c.name + "\"\n");
+    write_file(d / c.name, c.csv);
+    write_file(d / toml, std::string("base = \"split-mu\"\n[road]\ntype = \"map\"\nmap_file = \"") +
+                             c.name + "\"\n");
     expect_rejected(d, "--scenario " + (d / toml).string(),
                     (d / c.name).string() + ":" + c.expected);
   }
-  write(d / "missing.toml",
-        "base = \"split-mu\"\n[road]\ntype = \"map\"\nmap_file = \"gone.csv\"\n");
+  write_file(d / "missing.toml",
+             "base = \"split-mu\"\n[road]\ntype = \"map\"\nmap_file = \"gone.csv\"\n");
   expect_rejected(d, "--scenario " + (d / "missing.toml").string(), "gone.csv");
 }
 
 TEST(CliBadInput, APreviousOutputDirectoryIsKeptIntact) {
   const fs::path d = work_dir();
   fs::create_directories(d / "out");
-  write(d / "out" / "metrics.json", "{\"previous\": true}\n");
+  write_file(d / "out" / "metrics.json", "{\"previous\": true}\n");
   const Outcome o = run(d, "simulate --set truck.mass_kg=-1 --out " + (d / "out").string());
   EXPECT_EQ(o.status, 2) << o.err;
-  EXPECT_EQ(read(d / "out" / "metrics.json"), "{\"previous\": true}\n");
+  EXPECT_EQ(read_file(d / "out" / "metrics.json"), "{\"previous\": true}\n");
   std::vector<std::string> entries;
   for (const auto& e : fs::directory_iterator(d / "out"))
     entries.push_back(e.path().filename().string());
@@ -209,7 +189,7 @@ TEST(CliBadInput, APreviousOutputDirectoryIsKeptIntact) {
 
 TEST(CliBadInput, AnalyzeRejectsBadLayoutFilesAndOverrides) {
   const fs::path d = work_dir();
-  write(d / "layout.toml", "[driveline]\nlayot = \"6x4\"\n");
+  write_file(d / "layout.toml", "[driveline]\nlayot = \"6x4\"\n");
   Outcome o = run(d, "analyze model --layout " + (d / "layout.toml").string());
   EXPECT_EQ(o.status, 2) << o.err;
   EXPECT_NE(o.err.find((d / "layout.toml").string() + ":2: key 'driveline.layot'"),

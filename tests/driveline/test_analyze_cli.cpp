@@ -4,22 +4,17 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <sys/wait.h>
 #include <algorithm>
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "difflock/test/cli_runner.hpp"
+
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+using CliRun = difflock::test::CliOutcome;
 
 const std::filesystem::path& scratch() {
   static const std::filesystem::path dir = [] {
@@ -33,26 +28,8 @@ const std::filesystem::path& scratch() {
   return dir;
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 CliRun run(const std::string& args) {
-  const auto err_file = scratch() / "stderr.txt";
-  const std::string cmd =
-      std::string(DIFFLOCK_BINARY_DIR "/difflock ") + args + " 2> " + err_file.string();
-  CliRun r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  std::size_t got = 0;
-  while ((got = std::fread(buf.data(), 1, buf.size(), pipe)) > 0)
-    r.out.append(buf.data(), got);
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.err = slurp(err_file);
-  return r;
+  return difflock::test::run_difflock(scratch(), args);
 }
 
 void write(const std::filesystem::path& p, const std::string& text) {
@@ -168,7 +145,7 @@ TEST(AnalyzeCli, CouplingCsvAndJsonFiles) {
   std::filesystem::remove(csv);
   CliRun r = run("analyze coupling --points 11 --out " + csv.string());
   ASSERT_EQ(r.status, 0) << r.err;
-  const std::string text = slurp(csv);
+  const std::string text = difflock::test::read_file(csv);
   EXPECT_EQ(text.rfind("k,open_ratio,locked_beta_ratio,locked_delta_ratio\n", 0), 0u);
   EXPECT_EQ(count_lines(text), 12);
 
