@@ -4,11 +4,11 @@ difflock_add_test(NAME test_sim_core
 difflock_add_test(NAME test_sim_scenarios
   SOURCES test_scenarios.cpp
   LIBS difflock::sim difflock::test_support Threads::Threads)
-difflock_add_test(NAME test_simulate_cli SOURCES test_simulate_cli.cpp)
+difflock_add_test(NAME test_simulate_cli SOURCES test_simulate_cli.cpp LIBS difflock::test_support)
 add_dependencies(test_simulate_cli difflock_cli)
 difflock_add_test(NAME test_sim_faults SOURCES test_faults.cpp LIBS difflock::sim)
 difflock_add_test(NAME test_sim_control SOURCES test_closed_loop_control.cpp LIBS difflock::sim)
 difflock_add_test(NAME test_sim_acceptance SOURCES test_closed_loop_acceptance.cpp LIBS difflock::sim)
 difflock_add_test(NAME test_sim_fault_handling SOURCES test_fault_handling.cpp
-  LIBS difflock::sim difflock::study nlohmann_json::nlohmann_json)
+  LIBS difflock::sim difflock::study difflock::test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_fault_handling difflock_cli)

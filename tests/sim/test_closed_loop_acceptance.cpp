@@ -17,6 +17,7 @@
 #include "difflock/sim/simulation.hpp"
 
 #if defined(DIFFLOCK_SIM_WITH_CONTROL)
+#include "closed_loop_oracles.hpp"
 #include "difflock/sim/truck_world.hpp"
 #endif
 
@@ -26,12 +27,9 @@ namespace sim = difflock::sim;
 
 namespace {
 
-sim::PreparedScenario prepared(const std::string& scenario,
-                               const std::vector<std::string>& overrides) {
-  difflock::ConfigDocument doc = sim::load_scenario(scenario);
-  sim::apply_overrides(doc, overrides);
-  return sim::prepare(doc);
-}
+using difflock::test::col;
+using difflock::test::prepared;
+using difflock::test::resolved_number;
 
 struct Case {
   const char* scenario;
@@ -54,29 +52,6 @@ std::string label(const Case& c) {
   if (c.seed_left > 0)
     s += "/seeds" + std::to_string(c.seed_left) + "-" + std::to_string(c.seed_right);
   return s;
-}
-
-std::size_t col(const sim::Trace& tr, const std::string& n) {
-  const int c = tr.column(n);
-  EXPECT_GE(c, 0) << "missing trace column " << n;
-  return static_cast<std::size_t>(c < 0 ? 0 : c);
-}
-
-double resolved_number(const sim::PreparedScenario& p, const char* table, const char* key) {
-  const auto v = p.resolved[table][key].value<double>();
-  EXPECT_TRUE(v.has_value()) << table << "." << key;
-  return v.value_or(std::nan(""));
-}
-
-const char* const kDiffs[3] = {"ia", "iw_front", "iw_rear"};
-
-// True speed difference of a differential from the wheel speeds of one trace row:
-// mean of branch 0 minus mean of branch 1 (IA: front - rear, IW: left - right).
-double true_speed_difference(const sim::Trace& tr, std::size_t row, int diff) {
-  const auto w = [&](int i) { return tr.at(row, col(tr, "omega_" + std::to_string(i))); };
-  if (diff == 0) return 0.5 * (w(1) + w(2)) - 0.5 * (w(3) + w(4));
-  if (diff == 1) return w(1) - w(2);
-  return w(3) - w(4);
 }
 
 // Every controller on split-mu and on gravel with three road seeds (issue 5 acceptance).
@@ -112,30 +87,8 @@ void expect_locks_all_three(const Case& c, const sim::Metrics& m) {
 // 2. Every request stays within its limits and is finite at every ECU tick.
 void expect_requests_within_limits(const Case& c, const sim::Trace& tr) {
   const sim::PreparedScenario prep = prepared(c.scenario, overrides_of(c));
-  const double capacity = resolved_number(prep, "truck", "brake_capacity_Nm");
-  ASSERT_GT(tr.rows(), 10u);
-  constexpr double kTol = 1e-9;  // exact clipping, rounding only
-  const std::size_t c_umin = col(tr, "ctl_umin_T_e"), c_umax = col(tr, "ctl_umax_T_e");
-  const std::size_t c_emax = col(tr, "meas_T_e_max"), c_over = col(tr, "req_engine_override");
-  const std::size_t c_e = col(tr, "req_T_e");
-  int violations = 0;
-  for (std::size_t row = 0; row < tr.rows(); ++row) {
-    for (int i = 1; i <= 4; ++i) {
-      const double b = tr.at(row, col(tr, "req_T_b" + std::to_string(i)));
-      const bool ok = std::isfinite(b) && b >= 0.0 && b <= capacity + kTol;
-      if (!ok && ++violations < 5)
-        ADD_FAILURE() << "t=" << tr.at(row, 0) << " req_T_b" << i << "=" << b;
-    }
-    if (tr.at(row, c_over) != 0.0) {
-      const double e = tr.at(row, c_e), lo = tr.at(row, c_umin), hi = tr.at(row, c_umax);
-      const bool ok = std::isfinite(e) && std::isfinite(lo) && std::isfinite(hi) && lo >= -kTol &&
-                      hi <= tr.at(row, c_emax) + kTol && e >= lo - kTol && e <= hi + kTol;
-      if (!ok && ++violations < 5)
-        ADD_FAILURE() << "t=" << tr.at(row, 0) << " req_T_e=" << e << " limits [" << lo << ", "
-                      << hi << "] engine max " << tr.at(row, c_emax);
-    }
-  }
-  EXPECT_EQ(violations, 0) << label(c);
+  difflock::test::expect_requests_within_limits(
+      tr, resolved_number(prep, "truck", "brake_capacity_Nm"), label(c));
 }
 
 std::string case_name(const ::testing::TestParamInfo<Case>& param_info) {
@@ -168,59 +121,19 @@ TEST_P(ClosedLoopAcceptanceClutch, NoEngagementOutsideTheWindow) {
   std::vector<std::string> o = overrides_of(c);
   o.push_back("sim.trace_decimation=1");
   const sim::PreparedScenario prep = prepared(c.scenario, o);
-  const double lb = resolved_number(prep, "clutch", "omega_lb_radps");
-  const double ub = resolved_number(prep, "clutch", "omega_ub_radps");
-  const double t_engage = resolved_number(prep, "clutch", "t_engage_s");
-  const double h = prep.sim.h_s;
+  const difflock::test::LockWindow window = difflock::test::lock_window(prep);
   auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
   auto ecu = prep.controller->create();
   const sim::RunResult r = sim::run_closed_loop(prep.sim, *world, *ecu);
   const auto* truck = dynamic_cast<const sim::TruckWorld*>(world.get());
   ASSERT_NE(truck, nullptr);
-  const sim::Trace& tr = r.trace;
   EXPECT_TRUE(r.metrics.synchronized) << sim::failure_reason(r.metrics);
-  // Every engagement in the trace (a lock_* column turning on at a plant step): the true
-  // speed difference stayed inside the window over (t_e - t_engage, t_e); the plant steps
-  // at both ends are left out (whether the clutch samples the difference at the start or
-  // the end of a step).
-  std::vector<double> engagement_times;
-  for (int d = 0; d < 3; ++d) {
-    const std::size_t c_lock = col(tr, std::string("lock_") + kDiffs[d]);
-    for (std::size_t row_e = 1; row_e < tr.rows(); ++row_e) {
-      if (tr.at(row_e, c_lock) == 0.0 || tr.at(row_e - 1, c_lock) != 0.0) continue;
-      const double t_e = tr.at(row_e, 0);
-      engagement_times.push_back(t_e);
-      int rows_checked = 0;
-      for (std::size_t row = 0; row < row_e; ++row) {
-        const double t = tr.at(row, 0);
-        // Half-step margins: the plant's time accumulates rounding (t = 2.2699999...).
-        if (t <= t_e - t_engage + 1.5 * h || t >= t_e - 1.5 * h) continue;
-        const double dw = std::abs(true_speed_difference(tr, row, d));
-        ++rows_checked;
-        EXPECT_TRUE(dw > lb && dw < ub) << label(c) << " " << kDiffs[d] << " t=" << t
-                                        << " |dw|=" << dw << " before engagement at " << t_e;
-      }
-      EXPECT_GE(rows_checked, static_cast<int>(t_engage / h) - 4) << kDiffs[d];
-    }
-  }
+  const std::vector<double> engagement_times =
+      difflock::test::expect_trace_engagements_inside_window(r.trace, window, label(c));
   EXPECT_EQ(engagement_times.size(), 3u) << label(c);
-  // The plant's own event log: the speed difference it recorded at each engagement it
-  // holds is inside the window, and each matches an engagement of the trace. (The log
-  // keeps 256 events; waiting events past that are only counted.)
   const auto& log = truck->plant().clutch_events();
-  int engaged = 0;
-  for (int k = 0; k < log.size(); ++k) {
-    const auto& e = log[k];
-    if (e.kind != difflock::plant::ClutchEventKind::engaged) continue;
-    ++engaged;
-    const double dw = std::abs(e.speed_difference_radps);
-    EXPECT_GT(dw, lb) << "t=" << e.t_s;
-    EXPECT_LT(dw, ub) << "t=" << e.t_s;
-    bool matched = false;
-    for (double t_e : engagement_times)
-      matched = matched || std::abs(t_e - e.t_s) <= 1.5 * h;
-    EXPECT_TRUE(matched) << "logged engagement at " << e.t_s << " not in the trace";
-  }
+  const int engaged = difflock::test::expect_logged_engagements_inside_window(
+      log, window, engagement_times, label(c));
   if (log.dropped() == 0) {
     EXPECT_EQ(engaged, 3) << "the log holds every engagement";
   }

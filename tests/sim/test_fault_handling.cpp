@@ -14,7 +14,6 @@
 // (split-mu and gravel seeds, all controllers, all engine modes, default and the study's
 // representative tunings) and checks that its statistics stay below half their thresholds.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -33,9 +32,11 @@
 #include "difflock/sim/simulation.hpp"
 
 #if defined(DIFFLOCK_SIM_WITH_CONTROL)
+#include "closed_loop_oracles.hpp"
 #include "difflock/sim/core_ecu.hpp"
 #include "difflock/sim/truck_world.hpp"
 #include "difflock/study/grid.hpp"
+#include "difflock/test/cli_runner.hpp"
 #endif
 
 namespace sim = difflock::sim;
@@ -46,37 +47,14 @@ namespace {
 
 using difflock::control::AbortReason;
 
-sim::PreparedScenario prepared(const std::string& scenario,
-                               const std::vector<std::string>& overrides) {
-  difflock::ConfigDocument doc = sim::load_scenario(scenario);
-  sim::apply_overrides(doc, overrides);
-  return sim::prepare(doc);
-}
-
-double resolved_number(const sim::PreparedScenario& p, const char* table, const char* key) {
-  const auto v = p.resolved[table][key].value<double>();
-  EXPECT_TRUE(v.has_value()) << table << "." << key;
-  return v.value_or(std::nan(""));
-}
-
-std::size_t col(const sim::Trace& tr, const std::string& n) {
-  const int c = tr.column(n);
-  EXPECT_GE(c, 0) << "missing trace column " << n;
-  return static_cast<std::size_t>(c < 0 ? 0 : c);
-}
-
-const char* const kDiffNames[3] = {"ia", "iw_front", "iw_rear"};
-
-double true_speed_difference(const sim::Trace& tr, std::size_t row, int diff) {
-  const auto w = [&](int i) { return tr.at(row, col(tr, "omega_" + std::to_string(i))); };
-  if (diff == 0) return 0.5 * (w(1) + w(2)) - 0.5 * (w(3) + w(4));
-  if (diff == 1) return w(1) - w(2);
-  return w(3) - w(4);
-}
+using difflock::test::col;
+using difflock::test::prepared;
+using difflock::test::resolved_number;
 
 struct FaultRun {
   sim::RunResult result;
-  double t_engage_s = 0.0, lb = 0.0, ub = 0.0, h_s = 0.0, capacity_Nm = 0.0;
+  difflock::test::LockWindow window;
+  double capacity_Nm = 0.0;
   int engagements = 0;
   double t_abort_s = std::nan("");
 };
@@ -90,11 +68,8 @@ FaultRun run_with(const std::vector<std::string>& faults, const std::string& con
   o.insert(o.end(), faults.begin(), faults.end());
   const sim::PreparedScenario prep = prepared(scenario, o);
   FaultRun fr;
-  fr.lb = resolved_number(prep, "clutch", "omega_lb_radps");
-  fr.ub = resolved_number(prep, "clutch", "omega_ub_radps");
-  fr.t_engage_s = resolved_number(prep, "clutch", "t_engage_s");
+  fr.window = difflock::test::lock_window(prep);
   fr.capacity_Nm = resolved_number(prep, "truck", "brake_capacity_Nm");
-  fr.h_s = prep.sim.h_s;
   auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);
   auto ecu = prep.controller->create();
   fr.result = sim::run_closed_loop(prep.sim, *world, *ecu);
@@ -111,58 +86,19 @@ FaultRun run_with(const std::vector<std::string>& faults, const std::string& con
     fr.t_abort_s = m.t_final_s;
   }
 
-  // No engagement outside the window (as tests/sim/test_closed_loop_acceptance.cpp).
-  std::vector<double> engagement_times;
-  for (int d = 0; d < 3; ++d) {
-    const std::size_t c_lock = col(tr, std::string("lock_") + kDiffNames[d]);
-    for (std::size_t row_e = 1; row_e < tr.rows(); ++row_e) {
-      if (tr.at(row_e, c_lock) == 0.0 || tr.at(row_e - 1, c_lock) != 0.0) continue;
-      const double t_e = tr.at(row_e, 0);
-      engagement_times.push_back(t_e);
-      int rows_checked = 0;
-      for (std::size_t row = 0; row < row_e; ++row) {
-        const double t = tr.at(row, 0);
-        if (t <= t_e - fr.t_engage_s + 1.5 * fr.h_s || t >= t_e - 1.5 * fr.h_s) continue;
-        const double dw = std::abs(true_speed_difference(tr, row, d));
-        ++rows_checked;
-        EXPECT_TRUE(dw > fr.lb && dw < fr.ub)
-            << kDiffNames[d] << " t=" << t << " |dw|=" << dw << " before engagement at " << t_e;
-      }
-      EXPECT_GE(rows_checked, static_cast<int>(fr.t_engage_s / fr.h_s) - 4) << kDiffNames[d];
-    }
-  }
+  const std::string what = scenario + "/" + controller;
+  const std::vector<double> engagement_times =
+      difflock::test::expect_trace_engagements_inside_window(tr, fr.window, what);
   fr.engagements = static_cast<int>(engagement_times.size());
   const sim::PlantModel* inner = world.get();
   if (const auto* faulty = dynamic_cast<const sim::FaultyPlant*>(inner)) inner = &faulty->healthy();
   const auto* truck = dynamic_cast<const sim::TruckWorld*>(inner);
   EXPECT_NE(truck, nullptr);
   if (truck != nullptr) {
-    const auto& log = truck->plant().clutch_events();
-    for (int k = 0; k < log.size(); ++k) {
-      const auto& e = log[k];
-      if (e.kind != difflock::plant::ClutchEventKind::engaged) continue;
-      EXPECT_GT(std::abs(e.speed_difference_radps), fr.lb) << "t=" << e.t_s;
-      EXPECT_LT(std::abs(e.speed_difference_radps), fr.ub) << "t=" << e.t_s;
-    }
+    difflock::test::expect_logged_engagements_inside_window(truck->plant().clutch_events(),
+                                                            fr.window, engagement_times, what);
   }
-
-  // Requests finite and within limits at every tick.
-  int violations = 0;
-  const std::size_t c_over = col(tr, "req_engine_override"), c_e = col(tr, "req_T_e");
-  const std::size_t c_emax = col(tr, "meas_T_e_max");
-  for (std::size_t row = 0; row < tr.rows(); ++row) {
-    for (int i = 1; i <= 4; ++i) {
-      const double b = tr.at(row, col(tr, "req_T_b" + std::to_string(i)));
-      if (!(std::isfinite(b) && b >= 0.0 && b <= fr.capacity_Nm + 1e-9) && ++violations < 5)
-        ADD_FAILURE() << "t=" << tr.at(row, 0) << " req_T_b" << i << "=" << b;
-    }
-    if (tr.at(row, c_over) != 0.0) {
-      const double e = tr.at(row, c_e);
-      if (!(std::isfinite(e) && e >= 0.0 && e <= tr.at(row, c_emax) + 1e-9) && ++violations < 5)
-        ADD_FAILURE() << "t=" << tr.at(row, 0) << " req_T_e=" << e;
-    }
-  }
-  EXPECT_EQ(violations, 0);
+  difflock::test::expect_requests_within_limits(tr, fr.capacity_Nm, what);
   return fr;
 }
 
@@ -366,15 +302,14 @@ TEST(FaultHandling, SimulateWritesTheAbortReasonToMetricsJson) {
   const fs::path dir = fs::path(DIFFLOCK_BINARY_DIR) / "test_fault_handling_cli";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string cmd = (fs::path(DIFFLOCK_BINARY_DIR) / "difflock").string() +
-                          " simulate --scenario split-mu --controller smc --no-trace"
-                          " --set faults.brake=stuck_full --set faults.brake_wheel=3"
-                          " --set faults.brake_t_s=1.0 --out " +
-                          (dir / "out").string() + " > " + (dir / "log.txt").string() + " 2>&1";
-  const int raw = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(raw) && WEXITSTATUS(raw) == 0) << cmd;
-  std::ifstream f(dir / "out" / "metrics.json");
-  const nlohmann::json j = nlohmann::json::parse(f);
+  const difflock::test::CliOutcome o = difflock::test::run_difflock(
+      dir,
+      "simulate --scenario split-mu --controller smc --no-trace --set faults.brake=stuck_full"
+      " --set faults.brake_wheel=3 --set faults.brake_t_s=1.0 --out " +
+          (dir / "out").string());
+  ASSERT_EQ(o.status, 0) << o.err;
+  const nlohmann::json j =
+      nlohmann::json::parse(difflock::test::read_file(dir / "out" / "metrics.json"));
   EXPECT_EQ(j["failure"], "aborted:actuator_fault");
   EXPECT_EQ(j["abort_reason"], "actuator_fault");
   EXPECT_EQ(j["synchronized"], false);

@@ -2,24 +2,19 @@
 // file, line and key, no output directory (nor staging leftovers); a good run writes the
 // three files and its config.toml reproduces trace.csv byte for byte.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
+
+#include "difflock/test/cli_runner.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kBinary = fs::path(DIFFLOCK_BINARY_DIR) / "difflock";
-
-struct Outcome {
-  int status = -1;
-  std::string err;
-};
+using Outcome = difflock::test::CliOutcome;
+using difflock::test::read_file;
+using difflock::test::write_file;
 
 fs::path work_dir() {
   const fs::path d = fs::path(DIFFLOCK_BINARY_DIR) / "test_simulate_cli" /
@@ -29,26 +24,8 @@ fs::path work_dir() {
   return d;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void write(const fs::path& p, const std::string& text) {
-  std::ofstream(p, std::ios::binary) << text;
-}
-
 Outcome simulate(const fs::path& dir, const std::string& args) {
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd = kBinary.string() + " simulate " + args + " > " +
-                          (dir / "stdout.txt").string() + " 2> " + err.string();
-  const int raw = std::system(cmd.c_str());
-  Outcome o;
-  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  o.err = read(err);
-  return o;
+  return difflock::test::run_difflock(dir, "simulate " + args);
 }
 
 /// Asserts exit 2, a single-line message containing `expected`, and that `dir` holds no
@@ -67,11 +44,11 @@ void expect_bad_input(const fs::path& dir, const std::string& args, const std::s
 
 TEST(SimulateCli, BadInputExitsTwoWithFileLineKeyAndWritesNothing) {
   const fs::path d = work_dir();
-  write(d / "unknown.toml", "base = \"split-mu\"\n[truck]\nmas_kg = 26000\n");
+  write_file(d / "unknown.toml", "base = \"split-mu\"\n[truck]\nmas_kg = 26000\n");
   expect_bad_input(d, "--scenario " + (d / "unknown.toml").string(),
                    (d / "unknown.toml").string() +
                        ":3: key 'truck.mas_kg': unknown key (did you mean 'mass_kg'?)");
-  write(d / "negative.toml", "base = \"gravel\"\n\n[truck]\nmass_kg = -5\n");
+  write_file(d / "negative.toml", "base = \"gravel\"\n\n[truck]\nmass_kg = -5\n");
   expect_bad_input(
       d, "--scenario " + (d / "negative.toml").string(),
       (d / "negative.toml").string() + ":4: key 'truck.mass_kg': expected a number > 0, got -5");
@@ -84,12 +61,13 @@ TEST(SimulateCli, BadInputExitsTwoWithFileLineKeyAndWritesNothing) {
       "--set:1: key 'road.left_surface': expected one of dry|wet|snow|ice|gravel, got 'slush'");
   expect_bad_input(d, "--set scenario.gear=13",
                    "--set:1: key 'scenario.gear': expected a gear in [1, 12]");
-  write(d / "map.csv", "distance_m,mu_left,mu_right\n0,0.5,0.5\n10,0.4,0.4\n10,0.3,0.3\n");
-  write(d / "map.toml", "base = \"split-mu\"\n[road]\ntype = \"map\"\nmap_file = \"map.csv\"\n");
+  write_file(d / "map.csv", "distance_m,mu_left,mu_right\n0,0.5,0.5\n10,0.4,0.4\n10,0.3,0.3\n");
+  write_file(d / "map.toml",
+             "base = \"split-mu\"\n[road]\ntype = \"map\"\nmap_file = \"map.csv\"\n");
   expect_bad_input(
       d, "--scenario " + (d / "map.toml").string(),
       (d / "map.csv").string() + ":4: key 'distance_m': distance must be strictly increasing");
-  write(d / "syntax.toml", "[sim]\nh_s = = 1\n");
+  write_file(d / "syntax.toml", "[sim]\nh_s = = 1\n");
   expect_bad_input(d, "--scenario " + (d / "syntax.toml").string(),
                    (d / "syntax.toml").string() + ":2:");
   expect_bad_input(d, "--scenario split-nu", "did you mean 'split-mu'");
@@ -109,12 +87,12 @@ TEST(SimulateCli, WritesTraceMetricsConfigAndConfigReproducesTheTrace) {
     ASSERT_EQ(o.status, 0) << o.err;
     for (const char* f : {"trace.csv", "metrics.json", "config.toml"})
       EXPECT_TRUE(fs::is_regular_file(a / f)) << f;
-    const std::string trace = read(a / "trace.csv");
+    const std::string trace = read_file(a / "trace.csv");
     EXPECT_EQ(trace.rfind("t,x,v,a,omega_1,omega_2,omega_3,omega_4,F_1,F_2,F_3,F_4,Fz_1,", 0), 0u);
-    EXPECT_NE(read(a / "metrics.json").find("\"synchronized\": false"), std::string::npos);
+    EXPECT_NE(read_file(a / "metrics.json").find("\"synchronized\": false"), std::string::npos);
     o = simulate(d, "--scenario " + (a / "config.toml").string() + " --out " + b.string());
     ASSERT_EQ(o.status, 0) << o.err;
-    EXPECT_EQ(read(b / "trace.csv"), trace) << scenario;
-    EXPECT_EQ(read(b / "config.toml"), read(a / "config.toml")) << scenario;
+    EXPECT_EQ(read_file(b / "trace.csv"), trace) << scenario;
+    EXPECT_EQ(read_file(b / "config.toml"), read_file(a / "config.toml")) << scenario;
   }
 }
