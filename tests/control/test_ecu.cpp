@@ -20,7 +20,7 @@ EcuDesign design_for(ControllerKind k, EngineMode mode = EngineMode::free, bool 
   EcuDesign d;
   d.config.controller = k;
   d.config.engine.mode = mode;
-  d.monitor.enabled = monitor;
+  d.config.monitor.enabled = monitor;
   return d;
 }
 

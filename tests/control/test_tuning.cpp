@@ -44,6 +44,9 @@ TEST(ControlTuning, DefaultsAndRoundTrip) {
   c.mpc.r[2] = 2.0;
   c.engine.mode = EngineMode::limit_only;
   c.supervisor.policy = RefSidePolicy::yaw_cancel;
+  c.monitor.enabled = false;
+  c.monitor.brake_extra_Nm = 4321.0;
+  c.monitor.max_speed_step_mps = 0.5;
   ConfigDocument doc;
   doc.file = "<rt>";
   to_config(c, doc.root);
@@ -54,6 +57,10 @@ TEST(ControlTuning, DefaultsAndRoundTrip) {
   EXPECT_EQ(d.mpc.r, c.mpc.r);
   EXPECT_EQ(d.engine.mode, EngineMode::limit_only);
   EXPECT_EQ(d.supervisor.policy, RefSidePolicy::yaw_cancel);
+  EXPECT_FALSE(d.monitor.enabled);
+  EXPECT_EQ(d.monitor.brake_extra_Nm, 4321.0);
+  EXPECT_EQ(d.monitor.max_speed_step_mps, 0.5);
+  EXPECT_EQ(d.monitor.engine_abs_tol_Nm, ActuatorMonitorConfig{}.engine_abs_tol_Nm);
   EXPECT_NO_THROW(validate(d));
 }
 
@@ -72,6 +79,11 @@ TEST(ControlTuning, BadValuesAreInputErrors) {
   expect_error("[supervisor]\nreference_policy = \"left\"\n", "supervisor.reference_policy");
   expect_error("[supervisor]\ntimeout_s = -1.0\n", "supervisor.timeout_s");
   expect_error("[smc]\nk4 = 1.0\n", "smc.k4");  // unknown key
+  expect_error("[monitor]\nbrake_missing_Nm = -1.0\n", "monitor.brake_missing_Nm");
+  expect_error("[monitor]\nengine_rel_tol = nan\n", "monitor.engine_rel_tol");
+  expect_error("[monitor]\nenabled = \"no\"\n", "monitor.enabled");
+  // The nominal actuator response is not a tuning: the integrator sets it.
+  expect_error("[monitor]\nengine_lag_s = 0.1\n", "monitor.engine_lag_s");
 }
 
 TEST(ControlTuning, ControllerNames) {

@@ -219,6 +219,17 @@ TEST(FaultHandling, BrakeStuckAtZeroOnABrakedWheelAborts) {
   expect_safe_abort(fr, AbortReason::actuator_fault, kDuringSync_s, 0.6, "brake 1 stuck at zero");
 }
 
+TEST(FaultHandling, MonitorTableReachesTheEcu) {
+  // The same fault as above, with [monitor] switching the check off or raising its threshold
+  // past what the missing brake torque reaches: no actuator_fault, and the window and limit
+  // oracles of run_with still hold whatever the run then does.
+  for (const char* setting : {"monitor.enabled=false", "monitor.brake_missing_Nm=1e5"}) {
+    const FaultRun fr = run_with({"faults.brake=stuck_zero", "faults.brake_wheel=1",
+                                  at("brake_t_s", kDuringSync_s), setting});
+    EXPECT_NE(fr.result.metrics.abort_reason, AbortReason::actuator_fault) << setting;
+  }
+}
+
 TEST(FaultHandling, BrakeStuckAtZeroOnAnUnbrakedWheelIsUndetectableButSafe) {
   // Physically undetectable: on split-mu no controller brakes wheel 2 (its request stays 0),
   // so a brake that cannot apply changes nothing. The run must simply succeed as healthy.

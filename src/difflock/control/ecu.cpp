@@ -18,7 +18,7 @@ Ecu::Ecu(const EcuDesign& design)
       estimator_(open_, locked_, design.vehicle, design.estimator, design.Ts_s),
       supervisor_(design.config.supervisor, design.vehicle.wheel_radius_m),
       controller_(make_controller(design.config, open_, locked_, design.Ts_s)),
-      monitor_(design.monitor, open_, locked_, design.vehicle, design.Ts_s) {}
+      monitor_(design.config.monitor, open_, locked_, design.vehicle, design.Ts_s) {}
 
 std::unique_ptr<Ecu> make_ecu(const EcuDesign& design) {
   return std::make_unique<Ecu>(design);

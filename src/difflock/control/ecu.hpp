@@ -45,7 +45,6 @@ struct EcuDesign {
   double Ts_s = 0.01;  ///< ECU period
   ControlConfig config;
   estimation::EstimatorTuning estimator;
-  ActuatorMonitorConfig monitor;  ///< nominal actuator response and fault thresholds
 };
 
 /// Builds the transformed models used by the ECU (6x4 open and IA locked).

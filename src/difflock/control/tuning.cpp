@@ -1,13 +1,10 @@
 #include "difflock/control/tuning.hpp"
 
-#include <limits>
 #include <vector>
 
 namespace difflock::control {
 
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 template <std::size_t N>
 std::array<double, N> read_array(const ConfigTable& t, const char* key,
@@ -19,6 +16,28 @@ std::array<double, N> read_array(const ConfigTable& t, const char* key,
     out[i] = v[i];
   return out;
 }
+
+// The thresholds of [monitor]: one list for reading, writing and the ranges.
+struct MonitorKey {
+  const char* key;
+  double ActuatorMonitorConfig::*member;
+  NumberRule rule;
+};
+const MonitorKey kMonitorKeys[] = {
+    {"engine_abs_tol_Nm", &ActuatorMonitorConfig::engine_abs_tol_Nm, NumberRule::positive()},
+    {"engine_rel_tol", &ActuatorMonitorConfig::engine_rel_tol, NumberRule::non_negative()},
+    {"engine_persist_s", &ActuatorMonitorConfig::engine_persist_s, NumberRule::positive()},
+    {"brake_window_s", &ActuatorMonitorConfig::brake_window_s, NumberRule::positive()},
+    {"brake_extra_Nm", &ActuatorMonitorConfig::brake_extra_Nm, NumberRule::positive()},
+    {"brake_missing_Nm", &ActuatorMonitorConfig::brake_missing_Nm, NumberRule::positive()},
+    {"brake_persist_s", &ActuatorMonitorConfig::brake_persist_s, NumberRule::positive()},
+    {"baseline_tau_s", &ActuatorMonitorConfig::baseline_tau_s, NumberRule::positive()},
+    {"baseline_max_Nm", &ActuatorMonitorConfig::baseline_max_Nm, NumberRule::non_negative()},
+    {"brake_active_Nm", &ActuatorMonitorConfig::brake_active_Nm, NumberRule::non_negative()},
+    {"standstill_radps", &ActuatorMonitorConfig::standstill_radps, NumberRule::non_negative()},
+    {"max_wheel_step_radps", &ActuatorMonitorConfig::max_wheel_step_radps, NumberRule::positive()},
+    {"max_speed_step_mps", &ActuatorMonitorConfig::max_speed_step_mps, NumberRule::positive()},
+};
 
 template <std::size_t N>
 toml::array to_toml_array(const std::array<double, N>& a) {
@@ -138,7 +157,8 @@ SmcTuning read_smc(const ConfigTable& t) {
   for (std::size_t i = 0; i < 3; ++i)
     c.q[i] = t.number(qkeys[i], c.q[i], NumberRule::non_negative());
   c.phi_radps = t.number("phi_radps", c.phi_radps, NumberRule::positive());
-  c.effort_eps = t.number("effort_eps", c.effort_eps, {0.0, kInf, true});
+  // > 0: B̃ᵀQB̃ has rank N < 5 inputs, so ε alone makes the SMC's QP strictly convex.
+  c.effort_eps = t.number("effort_eps", c.effort_eps, NumberRule::positive());
   t.finish();
   return c;
 }
@@ -155,6 +175,15 @@ EngineConfig read_engine(const ConfigTable& t) {
   return c;
 }
 
+ActuatorMonitorConfig read_monitor(const ConfigTable& t, const ActuatorMonitorConfig& nominal) {
+  ActuatorMonitorConfig c = nominal;
+  c.enabled = t.boolean("enabled", c.enabled);
+  for (const MonitorKey& k : kMonitorKeys)
+    c.*k.member = t.number(k.key, c.*k.member, k.rule);
+  t.finish();
+  return c;
+}
+
 ControlConfig from_config(const ConfigTable& root, ControllerKind controller) {
   ControlConfig c;
   c.controller = controller;
@@ -163,6 +192,7 @@ ControlConfig from_config(const ConfigTable& root, ControllerKind controller) {
   c.mpc = read_mpc(root.table("mpc"));
   c.smc = read_smc(root.table("smc"));
   c.engine = read_engine(root.table("engine"));
+  c.monitor = read_monitor(root.table("monitor"), c.monitor);
   return c;
 }
 
@@ -213,18 +243,26 @@ void write_engine(const EngineConfig& c, toml::table& t) {
   t.insert_or_assign("mode", std::string(to_string(c.mode)));
 }
 
+void write_monitor(const ActuatorMonitorConfig& c, toml::table& t) {
+  t.insert_or_assign("enabled", c.enabled);
+  for (const MonitorKey& k : kMonitorKeys)
+    t.insert_or_assign(k.key, c.*k.member);
+}
+
 void to_config(const ControlConfig& c, toml::table& root) {
-  toml::table sup, lqr, mpc, smc, eng;
+  toml::table sup, lqr, mpc, smc, eng, mon;
   write_supervisor(c.supervisor, sup);
   write_lqr(c.lqr, lqr);
   write_mpc(c.mpc, mpc);
   write_smc(c.smc, smc);
   write_engine(c.engine, eng);
+  write_monitor(c.monitor, mon);
   root.insert_or_assign("supervisor", std::move(sup));
   root.insert_or_assign("lqr", std::move(lqr));
   root.insert_or_assign("mpc", std::move(mpc));
   root.insert_or_assign("smc", std::move(smc));
   root.insert_or_assign("engine", std::move(eng));
+  root.insert_or_assign("monitor", std::move(mon));
 }
 
 void validate(const ControlConfig& c) {

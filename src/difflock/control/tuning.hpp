@@ -1,6 +1,6 @@
 #pragma once
 // Tunings and settings of the controller core, read from the configuration tables
-// [supervisor], [lqr], [mpc], [smc], [engine] and the controller name (design time; bad
+// [supervisor], [lqr], [mpc], [smc], [engine], [monitor] and the controller name (design time; bad
 // values throw difflock::InputError with file, line and key).
 //
 // Units: wheel speeds rad/s, torques N m (transmission output for the engine).
@@ -35,6 +35,7 @@
 #include <string_view>
 
 #include "difflock/common/config.hpp"
+#include "difflock/control/actuator_monitor.hpp"
 
 namespace difflock::control {
 
@@ -121,6 +122,9 @@ struct ControlConfig {
   MpcTuning mpc;
   SmcTuning smc;
   EngineConfig engine;
+  /// Actuator-monitor thresholds from [monitor]. Its nominal actuator response (dead times,
+  /// lags) is not a tuning: the integrator sets it from what the ECU knows of its actuators.
+  ActuatorMonitorConfig monitor;
 };
 
 /// Each reads one table, checks ranges (negative, NaN, wrong array size, unknown
@@ -130,12 +134,14 @@ LqrTuning read_lqr(const ConfigTable& table);
 MpcTuning read_mpc(const ConfigTable& table);
 SmcTuning read_smc(const ConfigTable& table);
 EngineConfig read_engine(const ConfigTable& table);
+/// The thresholds of [monitor] over `nominal` (whose actuator response is kept).
+ActuatorMonitorConfig read_monitor(const ConfigTable& table, const ActuatorMonitorConfig& nominal);
 
-/// Reads [supervisor], [lqr], [mpc], [smc], [engine] from the root (absent tables give the
-/// defaults). The controller kind is not in a table (the simulator's --controller /
-/// [sim] choose it); `controller` is kept. Does not call root.finish().
+/// Reads [supervisor], [lqr], [mpc], [smc], [engine], [monitor] from the root (absent tables give
+/// the defaults). The controller kind is not in a table (the simulator's --controller / [sim]
+/// choose it); `controller` is kept. Does not call root.finish().
 ControlConfig from_config(const ConfigTable& root, ControllerKind controller = ControllerKind::smc);
-/// Writes the five tables (every key) into the root table.
+/// Writes the six tables (every key) into the root table.
 void to_config(const ControlConfig& config, toml::table& root);
 
 void write_supervisor(const SupervisorConfig& c, toml::table& t);
@@ -143,6 +149,7 @@ void write_lqr(const LqrTuning& c, toml::table& t);
 void write_mpc(const MpcTuning& c, toml::table& t);
 void write_smc(const SmcTuning& c, toml::table& t);
 void write_engine(const EngineConfig& c, toml::table& t);
+void write_monitor(const ActuatorMonitorConfig& c, toml::table& t);
 
 /// Design-time consistency check of a programmatically filled config (the readers already
 /// guarantee it). Throws InputError naming the offending key.

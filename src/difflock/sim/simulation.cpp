@@ -1,5 +1,7 @@
 #include "difflock/sim/simulation.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 
@@ -40,6 +42,16 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& r
   control::EcuDesign design;
   design.config = control::from_config(root, kind);
   design.estimator = estimation::from_config(root.table("estimator"));
+  // Checked for every controller, "none" too: a config is valid or not whatever runs it.
+  // The brake statistic's ring buffer holds ActuatorMonitor::kMaxWindow ECU ticks.
+  const long window_ticks = std::lround(design.config.monitor.brake_window_s / sim.ecu_period_s);
+  if (window_ticks < 4 || window_ticks > control::ActuatorMonitor::kMaxWindow) {
+    char range[96];
+    std::snprintf(range, sizeof range, "must span 4..%d ECU ticks (%g..%g s at Ts = %g s)",
+                  control::ActuatorMonitor::kMaxWindow, 4 * sim.ecu_period_s,
+                  control::ActuatorMonitor::kMaxWindow * sim.ecu_period_s, sim.ecu_period_s);
+    root.table("monitor").fail("brake_window_s", range);
+  }
   if (sim.controller == "none") return std::make_shared<NoControllerFactory>();
   const ConfigTable sup = root.table("supervisor");
   if (!sup.has("omega_lb_radps")) {
@@ -63,10 +75,11 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& r
   design.vehicle.brake_capacity_Nm = t.brake_capacity_Nm;
   design.Ts_s = sim.ecu_period_s;
   // The ECU knows its actuators' nominal response (for the actuator monitor).
-  design.monitor.engine_dead_time_s = t.engine_dead_time_s;
-  design.monitor.engine_lag_s = t.engine_lag_s;
-  design.monitor.brake_dead_time_s = t.brake_dead_time_s;
-  design.monitor.brake_lag_s = t.brake_lag_s;
+  control::ActuatorMonitorConfig& mon = design.config.monitor;
+  mon.engine_dead_time_s = t.engine_dead_time_s;
+  mon.engine_lag_s = t.engine_lag_s;
+  mon.brake_dead_time_s = t.brake_dead_time_s;
+  mon.brake_lag_s = t.brake_lag_s;
   auto f = std::make_shared<CoreEcuFactory>(std::move(design));
   try {
     (void)f->create();  // design errors (Riccati, tunings) surface here, before any run
