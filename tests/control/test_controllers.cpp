@@ -1,7 +1,7 @@
 // LQR / MPC / SMC steps and the cancelling feedforward, against their definitions.
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Cholesky>
 #include <random>
 
 #include "difflock/control/controller.hpp"
@@ -10,6 +10,7 @@
 #include "difflock/control/mpc.hpp"
 #include "difflock/control/smc.hpp"
 #include "difflock/estimation/model.hpp"
+#include "difflock/linalg/spectrum.hpp"
 
 using namespace difflock::control;
 using difflock::estimation::derived_six_by_four_model;
@@ -102,7 +103,10 @@ TEST(Controllers, PseudoInverseFeedforwardWouldNotBeFeasible) {
   // Right wheels pull harder; cancelling needs Tb1 = Tb2 + 2000, Tb3 = Tb4 + 2000 and
   // N_IA N_IW T_e = 4 r F_avg + ΣT_b, i.e. T_e >= 2339 N m: reachable with 2400 N m.
   const Eigen::Vector4d v(2000.0, 0.0, -4000.0, -4000.0);
-  const Eigen::MatrixXd pinv = m.open.B_t.completeOrthogonalDecomposition().pseudoInverse();
+  // B̃ (4×5) has full row rank, so B̃⁺ = B̃ᵀ(B̃B̃ᵀ)⁻¹.
+  const Eigen::MatrixXd BBt = m.open.B_t * m.open.B_t.transpose();
+  const Eigen::MatrixXd pinv =
+      m.open.B_t.transpose() * BBt.llt().solve(Eigen::MatrixXd::Identity(4, 4));
   const Vec5 u_pinv = -pinv * (m.open.G_t * v);
   EXPECT_LT(u_pinv.tail<4>().minCoeff(), 0.0);
   FeedforwardCanceller<4> ff(m.open);
@@ -118,8 +122,7 @@ TEST(Controllers, LqrDesignStableAndFirstStepIsTheFeedforward) {
   LqrController c(t, m.open, m.locked, kTs);
   for (bool locked : {false, true}) {
     const LqrDesign& d = c.design(locked);
-    const Eigen::VectorXcd ev = (d.A_e - d.B_e * d.K).eigenvalues();
-    EXPECT_LT(ev.real().maxCoeff(), 0.0);
+    EXPECT_LT(difflock::linalg::spectral_abscissa(d.A_e - d.B_e * d.K), 0.0);
   }
   // e = 0, ξ = 0: u = u_ff, which cancels the forces.
   ControlProblem<4> p;

@@ -18,7 +18,6 @@
 //    every later update overflowed).
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -28,19 +27,15 @@
 #include "difflock/estimation/model.hpp"
 #include "difflock/estimation/tire_force_kf.hpp"
 #include "difflock/linalg/care.hpp"
+#include "difflock/linalg/spectrum.hpp"
+#include "difflock/test/random_inputs.hpp"
 
 using namespace difflock::estimation;
 
 namespace {
 
-double log_uniform(std::mt19937_64& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(std::log10(lo), std::log10(hi));
-  return std::pow(10.0, u(rng));
-}
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
+using difflock::test::log_uniform;
+using difflock::test::uniform;
 
 struct RandomDesign {
   VehicleParams p;
@@ -116,9 +111,10 @@ TEST(KfInvariants, CovarianceSymmetricPositiveDefiniteForRandomTunings) {
       const double sym = (P - P.transpose()).cwiseAbs().maxCoeff() / scale;
       worst_sym = std::max(worst_sym, sym);
       ASSERT_LE(sym, kCovarianceSymmetryTolerance) << n;
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (P + P.transpose()));
-      const double lmin = eig.eigenvalues().minCoeff();
-      const double lmax = eig.eigenvalues().maxCoeff();
+      const Eigen::VectorXd eig =
+          difflock::linalg::symmetric_eigenvalues(0.5 * (P + P.transpose()));
+      const double lmin = eig.minCoeff();
+      const double lmax = eig.maxCoeff();
       ASSERT_GT(lmin, 0.0) << n;
       worst_ratio = std::min(worst_ratio, lmin / lmax);
       ASSERT_GT(lmin / lmax, 1e-14) << n;

@@ -3,12 +3,12 @@
 // (ZOH, inputs piecewise constant) — the estimator must find its constant forces.
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 
 #include "difflock/estimation/model.hpp"
 #include "difflock/estimation/tire_force_kf.hpp"
 #include "difflock/linalg/discretize.hpp"
+#include "difflock/linalg/spectrum.hpp"
 
 using namespace difflock::estimation;
 
@@ -61,10 +61,10 @@ TEST(TireForceKf, DiscreteErrorDynamicsStable) {
       const EstimatorDesign& d = kf.design(locked);
       EXPECT_LT(d.spectral_radius, 1.0);
       // Continuous observer Hurwitz, and Φ is its exact exponential.
-      const Eigen::VectorXcd lc = (d.A - d.L * d.C).eigenvalues();
-      EXPECT_LT(lc.real().maxCoeff(), 0.0);
-      const double rho = d.Phi.eigenvalues().cwiseAbs().maxCoeff();
-      EXPECT_NEAR(rho, std::exp(lc.real().maxCoeff() * Ts), 1e-9);
+      const double abscissa = difflock::linalg::spectral_abscissa(d.A - d.L * d.C);
+      EXPECT_LT(abscissa, 0.0);
+      const double rho = difflock::linalg::spectral_radius(d.Phi);
+      EXPECT_NEAR(rho, std::exp(abscissa * Ts), 1e-9);
       EXPECT_EQ(d.A.rows(), locked ? 7 : 9);
     }
   }

@@ -10,5 +10,6 @@ difflock_add_test(NAME test_box_qp_alloc SOURCES test_box_qp_alloc.cpp
 difflock_add_test(NAME test_care SOURCES test_care.cpp
                   LIBS difflock::linalg nlohmann_json::nlohmann_json)
 difflock_add_test(NAME test_discretize SOURCES test_discretize.cpp LIBS difflock::linalg)
+difflock_add_test(NAME test_spectrum SOURCES test_spectrum.cpp LIBS difflock::linalg)
 difflock_add_test(NAME test_box_qp_invariants SOURCES test_box_qp_invariants.cpp
                   LIBS difflock::linalg)

@@ -3,7 +3,6 @@
 // gen_care_reference.py into data/care_reference.json).
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -13,6 +12,7 @@
 #include <string>
 
 #include "difflock/linalg/care.hpp"
+#include "difflock/linalg/spectrum.hpp"
 
 namespace {
 
@@ -59,7 +59,7 @@ const nlohmann::json& reference() {
 }
 
 double max_real_eig(const MatrixXd& M) {
-  return M.eigenvalues().real().maxCoeff();
+  return difflock::linalg::spectral_abscissa(M);
 }
 
 double rel_diff(const MatrixXd& a, const MatrixXd& b) {

@@ -1,6 +1,5 @@
 #include "difflock/estimation/tire_force_kf.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -8,6 +7,7 @@
 #include "difflock/common/invariant.hpp"
 #include "difflock/linalg/care.hpp"
 #include "difflock/linalg/discretize.hpp"
+#include "difflock/linalg/spectrum.hpp"
 
 namespace difflock::estimation {
 
@@ -83,7 +83,7 @@ EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p
   const Eigen::MatrixXd gamma_ramp = zoh.Bd.topRows(ns);
   d.Gamma_y0 = gamma_hold - gamma_ramp;
   d.Gamma_y1 = gamma_ramp;
-  d.spectral_radius = d.Phi.eigenvalues().cwiseAbs().maxCoeff();
+  d.spectral_radius = linalg::spectral_radius(d.Phi);
   if (!(d.spectral_radius < 1.0)) {
     throw std::runtime_error(
         "tire-force estimator (" + std::string(model.ia_locked ? "IA locked" : "open") +

@@ -1,7 +1,6 @@
 #include "difflock/linalg/care.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <cstddef>
@@ -9,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 #include <vector>
+
+#include "difflock/linalg/spectrum.hpp"
 
 // LAPACK (reference or any optimized build), Fortran calling convention as gfortran emits
 // it: every argument by pointer, LOGICAL as int, hidden string lengths appended.
@@ -191,8 +192,10 @@ CareResult solve_care(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<cons
   r.residual = residual_of(Ad, G, Qs, X);
   r.X = std::move(X);
 
-  const Eigen::VectorXcd cl = (Ad - G * r.X).eigenvalues();
-  const double max_re = cl.real().maxCoeff();
+  // A non-finite X (an overflowing solve) has no spectrum; NaN fails the Hurwitz test below.
+  const Eigen::MatrixXd closed_loop = Ad - G * r.X;
+  const double max_re = closed_loop.allFinite() ? spectral_abscissa(closed_loop)
+                                                : std::numeric_limits<double>::quiet_NaN();
   const std::string numbers =
       "relative residual " + fmt(r.residual) + ", cond(U1) " + fmt(r.condition_estimate);
   if (!(r.residual <= kCareResidualTolerance)) {
