@@ -25,11 +25,8 @@ using difflock::test::read_file;
 using difflock::test::write_file;
 
 fs::path work_dir() {
-  const fs::path d = fs::path(DIFFLOCK_BINARY_DIR) / "test_cli_bad_input" /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return difflock::test::fresh_dir("test_cli_bad_input",
+                                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
 }
 
 Outcome run(const fs::path& dir, const std::string& args) {

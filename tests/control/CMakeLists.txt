@@ -5,4 +5,5 @@ difflock_add_test(NAME test_control_supervisor_robust SOURCES test_supervisor_ro
 difflock_add_test(NAME test_control_controllers SOURCES test_controllers.cpp LIBS difflock::control)
 difflock_add_test(NAME test_control_ecu SOURCES test_ecu.cpp
                   LIBS difflock::control difflock::test_support)
-difflock_add_test(NAME test_control_invariants SOURCES test_invariants.cpp LIBS difflock::control)
+difflock_add_test(NAME test_control_invariants SOURCES test_invariants.cpp
+                  LIBS difflock::control difflock::test_support)

@@ -23,19 +23,14 @@
 #include "difflock/control/controller.hpp"
 #include "difflock/control/ecu.hpp"
 #include "difflock/control/supervisor.hpp"
+#include "difflock/test/random_inputs.hpp"
 
 using namespace difflock::control;
 
 namespace {
 
-double log_uniform(std::mt19937_64& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(std::log10(lo), std::log10(hi));
-  return std::pow(10.0, u(rng));
-}
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
+using difflock::test::log_uniform;
+using difflock::test::uniform;
 
 ControlConfig random_tuning(std::mt19937_64& rng, ControllerKind kind) {
   ControlConfig c;

@@ -17,11 +17,8 @@ using difflock::test::read_file;
 using difflock::test::write_file;
 
 fs::path work_dir() {
-  const fs::path d = fs::path(DIFFLOCK_BINARY_DIR) / "test_simulate_cli" /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return difflock::test::fresh_dir("test_simulate_cli",
+                                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
 }
 
 Outcome simulate(const fs::path& dir, const std::string& args) {

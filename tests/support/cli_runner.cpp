@@ -12,6 +12,13 @@ std::filesystem::path difflock_binary() {
   return std::filesystem::path(DIFFLOCK_BINARY_DIR) / "difflock";
 }
 
+std::filesystem::path fresh_dir(const std::string& group, const std::string& name) {
+  const std::filesystem::path d = std::filesystem::path(DIFFLOCK_BINARY_DIR) / group / name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
 CliOutcome run_difflock(const std::filesystem::path& scratch_dir, const std::string& args) {
   const std::filesystem::path out = scratch_dir / "stdout.txt";
   const std::filesystem::path err = scratch_dir / "stderr.txt";

@@ -18,6 +18,10 @@ struct CliOutcome {
 /// The `difflock` executable of this build tree.
 std::filesystem::path difflock_binary();
 
+/// An empty directory <build tree>/`group`/`name` (removed and created again), for one test's
+/// inputs and outputs; `name` is usually the running test's name.
+std::filesystem::path fresh_dir(const std::string& group, const std::string& name);
+
 /// Runs `difflock <args>` through the shell (`args` is shell words, quoted as on a command
 /// line), with stdout and stderr redirected to `scratch_dir`/stdout.txt and stderr.txt, which
 /// must be a writable directory. Blocks until the process ends.
