@@ -124,4 +124,16 @@ class WarmStartedQp {
   bool last_locked_ = false;
 };
 
+/// One step of a QP-based controller in configuration N: selects the warm start, runs the
+/// controller's own `run()` (which solves with qp.solver() and writes u) and checks the
+/// request invariant.
+template <int N, class Run>
+StepInfo qp_controller_step(WarmStartedQp& qp, const ControlProblem<N>& p, Vec5& u,
+                            Run&& run) noexcept {
+  qp.select(N == estimation::kLockedStates);
+  const StepInfo info = run();
+  check_request(p.u_min, p.u_max, u);
+  return info;
+}
+
 }  // namespace difflock::control

@@ -46,17 +46,11 @@ StepInfo SmcController::run(const ControlProblem<N>& p, const Config<N>& c, Vec5
 }
 
 StepInfo SmcController::step(const ControlProblem<4>& p, Vec5& u) noexcept {
-  qp_.select(false);
-  const StepInfo info = run<4>(p, c4_, u);
-  check_request(p.u_min, p.u_max, u);
-  return info;
+  return qp_controller_step(qp_, p, u, [&]() noexcept { return run<4>(p, c4_, u); });
 }
 
 StepInfo SmcController::step(const ControlProblem<3>& p, Vec5& u) noexcept {
-  qp_.select(true);
-  const StepInfo info = run<3>(p, c3_, u);
-  check_request(p.u_min, p.u_max, u);
-  return info;
+  return qp_controller_step(qp_, p, u, [&]() noexcept { return run<3>(p, c3_, u); });
 }
 
 }  // namespace difflock::control
