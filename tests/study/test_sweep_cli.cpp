@@ -191,8 +191,10 @@ TEST(SweepCli, InterruptLeavesPreviousRunsCsvAndANamedPartialFile) {
             0);
   const std::string previous = read(out / "runs.csv");
   ASSERT_FALSE(previous.empty());
-  // A long one, interrupted once it has started.
-  const auto grid = small_grid(dir, c, 400);
+  // A long one, interrupted once it has started. 8 000 runs: the whole sweep must take far
+  // longer than the 1.5 s before the interrupt (800 runs once finished within it, Release,
+  // 2 cores), while a sanitizer build still completes a few runs by then.
+  const auto grid = small_grid(dir, c, 4000);
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -216,7 +218,7 @@ TEST(SweepCli, InterruptLeavesPreviousRunsCsvAndANamedPartialFile) {
   const auto partial = read(out / "runs.partial.csv");
   const auto rows = parse_csv(partial);
   ASSERT_GE(rows.size(), 2U) << "no run finished in 1.5 s?";
-  EXPECT_LT(rows.size(), 801U);
+  EXPECT_LT(rows.size(), 8001U);
   for (const auto& r : rows)
     EXPECT_EQ(r.size(), rows[0].size());  // every row complete
   EXPECT_EQ(partial.back(), '\n');
