@@ -30,6 +30,8 @@ if(DIFFLOCK_SANITIZE)
   add_compile_options(-fsanitize=${DIFFLOCK_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${DIFFLOCK_SANITIZE})
+  # Lets a test scale a purely numerical sweep down (tests/linalg/test_box_qp.cpp).
+  add_compile_definitions(DIFFLOCK_SANITIZED=1)
 endif()
 if(DIFFLOCK_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")

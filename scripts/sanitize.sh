@@ -3,12 +3,9 @@
 # and the run-time invariant checks on, then runs it with CTest. Any sanitizer report stops
 # the offending test with a non-zero status, so the script fails. The same build holds the
 # fuzz targets (scripts/lib/check_build.sh); scripts/fuzz.sh reuses it.
-#   bash scripts/sanitize.sh                 # build-check/, all tests (CI)
+#   bash scripts/sanitize.sh                 # build-check/, all tests (CI, .ci/run)
 #   BUILD_DIR=... CTEST_ARGS="-R Plant" bash scripts/sanitize.sh
 #   SANITIZE_TARGETS="test_plant fuzz_mu_map" bash scripts/sanitize.sh   # only these targets
-# CI (.ci/run) passes the run-time core's tests (QP, estimator, supervisor, controllers,
-# ECU, plant step, faults, closed loop) and the fuzz targets: the whole suite's second build
-# does not fit CI's 15 minutes after the Release build on 2 cores (measured: 1 100 s).
 # Allocation-counting tests keep working: under ASan the counter uses the sanitizer's
 # allocation hooks instead of replacing malloc (tests/support/alloc_counter.cpp).
 # Not rerun here: the soak (label soak: a Release-speed workload, scripts/soak.sh), the

@@ -14,7 +14,7 @@ packages=(
   python3 python3-numpy python3-scipy python3-matplotlib
   clang-format
   chromium
-  clang-14 libclang-rt-14-dev
+  clang-14 libclang-rt-14-dev lld
 )
 
 missing=()

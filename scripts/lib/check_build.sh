@@ -5,6 +5,8 @@
 # on 2 cores has room for only one build besides the Release one).
 # -O1: the usual sanitizer optimization level (readable reports, tests still fast enough);
 # -gline-tables-only: file:line in every report at a fraction of -g's compile time.
+# lld: the sanitizer runtimes make every test executable a large link; lld does it in a
+# fraction of GNU ld's time.
 
 check_build_dir=${BUILD_DIR:-build-check}
 
@@ -13,6 +15,7 @@ check_build_configure() {
     -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+    -DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=lld \
     -DDIFFLOCK_SANITIZE=address,undefined \
     -DDIFFLOCK_CHECK_INVARIANTS=ON \
     -DDIFFLOCK_BUILD_FUZZERS=ON \

@@ -27,7 +27,16 @@ using namespace difflock::linalg::testing;
 
 constexpr double kAgreement = 1e-9;
 constexpr double kPlainNormMaxCond = 1e4;
-constexpr int kProblemsPerSize = 10000;
+// The sanitizer build (DIFFLOCK_SANITIZE) runs the same code paths on a fifth of the
+// problems: it is there for memory errors and undefined behaviour, which the first hundreds
+// of problems already exercise; the numerical coverage is the Release suite's. Under ASan
+// the 3⁶-set oracle over 10 000 problems alone took 60 s of CI's 15 minutes.
+#if defined(DIFFLOCK_SANITIZED)
+constexpr int kSanitizerShare = 5;
+#else
+constexpr int kSanitizerShare = 1;
+#endif
+constexpr int kProblemsPerSize = 10000 / kSanitizerShare;
 
 struct Errors {
   double e_H = 0.0, e_J = 0.0, e_x = 0.0, kkt = 0.0;
@@ -123,7 +132,7 @@ TEST(BoxQp, MatchesBruteForceN6) {
   check_against_brute_force<6>(kProblemsPerSize, 106);
 }
 TEST(BoxQp, MatchesBruteForceN8) {
-  check_against_brute_force<8>(300, 108);
+  check_against_brute_force<8>(300 / kSanitizerShare, 108);
 }
 
 // MPC-like sequence: the data drift a little each tick; warm and cold agree, and the warm

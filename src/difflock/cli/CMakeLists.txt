@@ -12,6 +12,9 @@ target_compile_definitions(difflock_cli PRIVATE
   DIFFLOCK_PYTHON_DIR="${PROJECT_SOURCE_DIR}/python"
   DIFFLOCK_INSTALLED_PYTHON_DIR="${CMAKE_INSTALL_FULL_DATADIR}/difflock/python")
 difflock_warnings(difflock_cli)
+if(DIFFLOCK_UNITY)  # as the library modules (cmake/DifflockModule.cmake)
+  set_target_properties(difflock_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 install(TARGETS difflock_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(EXISTS ${PROJECT_SOURCE_DIR}/python)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/python/ DESTINATION ${CMAKE_INSTALL_DATADIR}/difflock/python
