@@ -643,31 +643,68 @@ def make_figures(study: Path) -> list[Figure]:
         Figure("brake_actuator_map", "Brake-actuator sensitivity (new)",
                "SMC, representative tuning: synchronization time over brake lag and dead time."),
     ]
-    makers = {
-        "fig2_10_coupling": lambda o: fig_coupling(study, o),
-        "fig4_1_roads": lambda o: fig_roads(study, o),
-        "fig5_1_estimator": lambda o: fig_estimator(study, o),
-        "fig5_2_lqr_split_mu": lambda o: fig_representative(study, "split_mu", "lqr", o),
-        "fig5_3_mpc_split_mu": lambda o: fig_representative(study, "split_mu", "mpc", o),
-        "fig5_4_smc_split_mu": lambda o: fig_representative(study, "split_mu", "smc", o),
-        "rep_lqr_gravel": lambda o: fig_representative(study, "gravel", "lqr", o),
-        "rep_mpc_gravel": lambda o: fig_representative(study, "gravel", "mpc", o),
-        "rep_smc_gravel": lambda o: fig_representative(study, "gravel", "smc", o),
-        "fig5_5_split_mu": lambda o: fig_tradeoffs(study, "split_mu", o),
-        "fig5_6_gravel": lambda o: fig_tradeoffs(study, "gravel", o),
-        "fig5_7_engine_modes": lambda o: fig_engine_modes(study, o),
-        "brake_actuator_map": lambda o: fig_brake_actuator(study, o),
-    }
     for f in specs:
         out = fig_dir / f"{f.name}.png"
         if out.exists():
             out.unlink()  # never show a stale figure from an earlier study
-        try:
-            f.notes = makers[f.name](out) or []
-            f.path = out
-        except MissingData as e:
-            f.missing = str(e)
+    # The figures are independent: drawn in parallel worker processes (matplotlib's Agg
+    # rendering is most of a study's wall time after the simulations). Each PNG is drawn by
+    # the same code whatever the number of workers, so the report does not depend on it.
+    # DIFFLOCK_REPORT_JOBS=1 draws them one after the other in this process.
+    jobs = _report_jobs(len(specs))
+    tasks = [(f.name, str(study), str(fig_dir / f"{f.name}.png")) for f in specs]
+    if jobs == 1:
+        results = [_make_figure(t) for t in tasks]
+    else:
+        import concurrent.futures
+        import multiprocessing
+        with concurrent.futures.ProcessPoolExecutor(
+                max_workers=jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+            results = list(pool.map(_make_figure, tasks))
+    for f, (notes, missing) in zip(specs, results):
+        if missing is None:
+            f.notes = notes
+            f.path = fig_dir / f"{f.name}.png"
+        else:
+            f.missing = missing
     return specs
+
+
+def _report_jobs(n_figures: int) -> int:
+    env = os.environ.get("DIFFLOCK_REPORT_JOBS", "")
+    if not env:
+        return max(1, min(os.cpu_count() or 1, n_figures))
+    if not env.isdigit() or int(env) < 1:
+        print(f"difflock report: DIFFLOCK_REPORT_JOBS: expected a positive integer, got {env!r}",
+              file=sys.stderr)
+        sys.exit(2)
+    return min(int(env), n_figures)
+
+
+_FIGURE_MAKERS = {
+    "fig2_10_coupling": lambda study, o: fig_coupling(study, o),
+    "fig4_1_roads": lambda study, o: fig_roads(study, o),
+    "fig5_1_estimator": lambda study, o: fig_estimator(study, o),
+    "fig5_2_lqr_split_mu": lambda study, o: fig_representative(study, "split_mu", "lqr", o),
+    "fig5_3_mpc_split_mu": lambda study, o: fig_representative(study, "split_mu", "mpc", o),
+    "fig5_4_smc_split_mu": lambda study, o: fig_representative(study, "split_mu", "smc", o),
+    "rep_lqr_gravel": lambda study, o: fig_representative(study, "gravel", "lqr", o),
+    "rep_mpc_gravel": lambda study, o: fig_representative(study, "gravel", "mpc", o),
+    "rep_smc_gravel": lambda study, o: fig_representative(study, "gravel", "smc", o),
+    "fig5_5_split_mu": lambda study, o: fig_tradeoffs(study, "split_mu", o),
+    "fig5_6_gravel": lambda study, o: fig_tradeoffs(study, "gravel", o),
+    "fig5_7_engine_modes": lambda study, o: fig_engine_modes(study, o),
+    "brake_actuator_map": lambda study, o: fig_brake_actuator(study, o),
+}
+
+
+def _make_figure(task: tuple[str, str, str]) -> tuple[list[str], str | None]:
+    """Draws one figure: (notes, None), or ([], why) when its data is missing."""
+    name, study, out = task
+    try:
+        return (_FIGURE_MAKERS[name](Path(study), Path(out)) or [], None)
+    except MissingData as e:
+        return ([], str(e))
 
 
 # ----------------------------------------------------------------------------- findings

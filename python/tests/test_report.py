@@ -150,6 +150,24 @@ class ReportTest(unittest.TestCase):
             self.assertIn("Missing figures", text)
             self.assertIn("no data", text)
 
+    def test_figures_do_not_depend_on_the_number_of_workers(self):
+        # setUpClass drew them with the default worker count; here one after the other.
+        with tempfile.TemporaryDirectory() as d:
+            study = write_synthetic_study(Path(d) / "s")
+            old = os.environ.get("DIFFLOCK_REPORT_JOBS")
+            os.environ["DIFFLOCK_REPORT_JOBS"] = "1"
+            try:
+                _, figures, _ = rep.make_report(study)
+            finally:
+                if old is None:
+                    del os.environ["DIFFLOCK_REPORT_JOBS"]
+                else:
+                    os.environ["DIFFLOCK_REPORT_JOBS"] = old
+            parallel = {f.name: f for f in self.figures}
+            for f in figures:
+                self.assertEqual(f.notes, parallel[f.name].notes, f.name)
+                self.assertEqual(f.path.read_bytes(), parallel[f.name].path.read_bytes(), f.name)
+
     def test_partial_study(self):
         with tempfile.TemporaryDirectory() as d:
             study = write_synthetic_study(Path(d) / "s")
