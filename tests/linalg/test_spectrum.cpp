@@ -131,4 +131,12 @@ TEST(Spectrum, BadMatricesThrow) {
   nan(0, 1) = std::nan("");
   EXPECT_THROW(dl::eigenvalues(nan), std::invalid_argument);
   EXPECT_THROW(dl::symmetric_eigenvalues(nan), std::invalid_argument);
+  // The reporting variant: false and lambda untouched, or the same values as eigenvalues().
+  Eigen::VectorXcd lambda = Eigen::VectorXcd::Constant(1, {7.0, 0.0});
+  EXPECT_FALSE(dl::try_eigenvalues(nan, lambda));
+  EXPECT_FALSE(dl::try_eigenvalues(Eigen::MatrixXd(2, 3), lambda));
+  EXPECT_EQ(lambda.size(), 1);
+  const Eigen::MatrixXd T = toeplitz_tridiagonal(5, 1.0, 0.5, 2.0);
+  ASSERT_TRUE(dl::try_eigenvalues(T, lambda));
+  EXPECT_EQ(lambda, dl::eigenvalues(T));
 }

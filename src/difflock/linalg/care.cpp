@@ -192,10 +192,12 @@ CareResult solve_care(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<cons
   r.residual = residual_of(Ad, G, Qs, X);
   r.X = std::move(X);
 
-  // A non-finite X (an overflowing solve) has no spectrum; NaN fails the Hurwitz test below.
-  const Eigen::MatrixXd closed_loop = Ad - G * r.X;
-  const double max_re = closed_loop.allFinite() ? spectral_abscissa(closed_loop)
-                                                : std::numeric_limits<double>::quiet_NaN();
+  // No spectrum (a non-finite X from an overflowing solve, or no QR convergence): NaN fails
+  // the Hurwitz test below, so the result is reported, never thrown.
+  Eigen::VectorXcd closed_loop;
+  const double max_re = try_eigenvalues(Ad - G * r.X, closed_loop)
+                            ? closed_loop.real().maxCoeff()
+                            : std::numeric_limits<double>::quiet_NaN();
   const std::string numbers =
       "relative residual " + fmt(r.residual) + ", cond(U1) " + fmt(r.condition_estimate);
   if (!(r.residual <= kCareResidualTolerance)) {

@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 extern "C" {
@@ -37,8 +38,10 @@ void check_info(int info, const char* routine) {
 
 }  // namespace
 
-Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A) {
-  Eigen::MatrixXd a = checked_copy(A, "eigenvalues");
+namespace {
+
+// dgeev, values only. Returns LAPACK's info (0 on success); `a` is overwritten.
+int dgeev_values(Eigen::MatrixXd& a, Eigen::VectorXcd& lambda) {
   const int n = static_cast<int>(a.rows());
   Eigen::VectorXd wr(n), wi(n);
   double dummy = 0.0;
@@ -48,16 +51,34 @@ Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A) {
   double work_query = 0.0;
   dgeev_("N", "N", &n, a.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, &work_query,
          &lwork, &info, 1, 1);
-  check_info(info, "dgeev (workspace query)");
+  if (info != 0) return info;
   lwork = static_cast<int>(work_query);
   std::vector<double> work(static_cast<std::size_t>(lwork > 1 ? lwork : 1));
   dgeev_("N", "N", &n, a.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, work.data(),
          &lwork, &info, 1, 1);
-  check_info(info, "dgeev");
-  Eigen::VectorXcd lambda(n);
+  if (info != 0) return info;
+  lambda.resize(n);
   for (int i = 0; i < n; ++i)
     lambda(i) = {wr(i), wi(i)};
+  return 0;
+}
+
+}  // namespace
+
+Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A) {
+  Eigen::MatrixXd a = checked_copy(A, "eigenvalues");
+  Eigen::VectorXcd lambda;
+  check_info(dgeev_values(a, lambda), "dgeev");
   return lambda;
+}
+
+bool try_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::VectorXcd& lambda) {
+  if (A.rows() == 0 || A.rows() != A.cols() || !A.allFinite()) return false;
+  Eigen::MatrixXd a = A;
+  Eigen::VectorXcd out;
+  if (dgeev_values(a, out) != 0) return false;
+  lambda = std::move(out);
+  return true;
 }
 
 double spectral_radius(const Eigen::Ref<const Eigen::MatrixXd>& A) {

@@ -15,6 +15,11 @@ namespace difflock::linalg {
 /// The n eigenvalues of the n×n real matrix A, in LAPACK's order (complex pairs adjacent).
 Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A);
 
+/// As eigenvalues(), for callers that report instead of throwing (solve_care): false, with
+/// `lambda` untouched, for an empty or non-square matrix, a non-finite entry or no
+/// convergence.
+bool try_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::VectorXcd& lambda);
+
 /// max |λᵢ(A)|: below 1 for a Schur-stable (discrete-time stable) A.
 double spectral_radius(const Eigen::Ref<const Eigen::MatrixXd>& A);
 
