@@ -24,6 +24,10 @@ void require(bool ok, const char* what) {
 
 }  // namespace
 
+int ActuatorMonitor::brake_window_ticks(double window_s, double Ts_s) noexcept {
+  return ticks_of(window_s, Ts_s);
+}
+
 ActuatorMonitor::ActuatorMonitor(const ActuatorMonitorConfig& config,
                                  const estimation::TransformedModel& open,
                                  const estimation::TransformedModel& locked,
@@ -47,8 +51,11 @@ ActuatorMonitor::ActuatorMonitor(const ActuatorMonitorConfig& config,
   delay_e_ = ticks_of(cfg_.engine_dead_time_s, Ts_s);
   delay_b_ = ticks_of(cfg_.brake_dead_time_s, Ts_s);
   require(delay_e_ <= kMaxDelay && delay_b_ <= kMaxDelay, "dead time too long");
-  window_ = ticks_of(cfg_.brake_window_s, Ts_s);
-  require(window_ >= 4 && window_ <= kMaxWindow, "brake window must be 4..128 ticks");
+  window_ = brake_window_ticks(cfg_.brake_window_s, Ts_s);
+  require(window_ >= kMinWindow && window_ <= kMaxWindow,
+          ("brake window must be " + std::to_string(kMinWindow) + ".." +
+           std::to_string(kMaxWindow) + " ticks")
+              .c_str());
   persist_e_ = std::max(1, ticks_of(cfg_.engine_persist_s, Ts_s));
   persist_b_ = std::max(1, ticks_of(cfg_.brake_persist_s, Ts_s));
   alpha_e_ = cfg_.engine_lag_s > 0.0 ? 1.0 - std::exp(-Ts_s / cfg_.engine_lag_s) : 1.0;

@@ -94,12 +94,18 @@ enum class ActuatorFault : std::uint8_t { none, engine, brake };
 
 class ActuatorMonitor {
  public:
-  /// Longest brake window in ECU ticks (ring buffer size).
+  /// Shortest and longest brake window in ECU ticks (the least-squares slope needs a few
+  /// points; the ring buffer holds kMaxWindow).
+  static constexpr int kMinWindow = 4;
   static constexpr int kMaxWindow = 128;
   static constexpr int kMaxDelay = 16;
 
-  /// Design time. Throws std::invalid_argument for a bad config (window longer than
-  /// kMaxWindow ticks, dead time longer than kMaxDelay ticks, non-positive values).
+  /// The brake window `window_s` in ECU ticks of `Ts_s` (nearest tick); it must lie in
+  /// [kMinWindow, kMaxWindow].
+  static int brake_window_ticks(double window_s, double Ts_s) noexcept;
+
+  /// Design time. Throws std::invalid_argument for a bad config (window outside
+  /// kMinWindow..kMaxWindow ticks, dead time longer than kMaxDelay ticks, non-positive values).
   ActuatorMonitor(const ActuatorMonitorConfig& config, const estimation::TransformedModel& open,
                   const estimation::TransformedModel& locked,
                   const estimation::VehicleParams& vehicle, double Ts_s);

@@ -1,6 +1,5 @@
 #include "difflock/sim/simulation.hpp"
 
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -44,12 +43,14 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& r
   design.estimator = estimation::from_config(root.table("estimator"));
   // Checked for every controller, "none" too: a config is valid or not whatever runs it.
   // The brake statistic's ring buffer holds ActuatorMonitor::kMaxWindow ECU ticks.
-  const long window_ticks = std::lround(design.config.monitor.brake_window_s / sim.ecu_period_s);
-  if (window_ticks < 4 || window_ticks > control::ActuatorMonitor::kMaxWindow) {
+  using Monitor = control::ActuatorMonitor;
+  const int window_ticks =
+      Monitor::brake_window_ticks(design.config.monitor.brake_window_s, sim.ecu_period_s);
+  if (window_ticks < Monitor::kMinWindow || window_ticks > Monitor::kMaxWindow) {
     char range[96];
-    std::snprintf(range, sizeof range, "must span 4..%d ECU ticks (%g..%g s at Ts = %g s)",
-                  control::ActuatorMonitor::kMaxWindow, 4 * sim.ecu_period_s,
-                  control::ActuatorMonitor::kMaxWindow * sim.ecu_period_s, sim.ecu_period_s);
+    std::snprintf(range, sizeof range, "must span %d..%d ECU ticks (%g..%g s at Ts = %g s)",
+                  Monitor::kMinWindow, Monitor::kMaxWindow, Monitor::kMinWindow * sim.ecu_period_s,
+                  Monitor::kMaxWindow * sim.ecu_period_s, sim.ecu_period_s);
     root.table("monitor").fail("brake_window_s", range);
   }
   if (sim.controller == "none") return std::make_shared<NoControllerFactory>();
