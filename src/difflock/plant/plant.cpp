@@ -157,8 +157,7 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
   for (int k = 0; k < nd; ++k) {
     // Clutch signal: mean wheel speed of branch 0 minus branch 1, as weights.
     const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
-    auto& wk = dw_weight_[static_cast<std::size_t>(k)];
-    wk.fill(0.0);
+    std::array<double, kMaxWheels> wk{};
     for (int b = 0; b < 2; ++b) {
       const double sign = b == 0 ? 1.0 : -1.0;
       for (int w : d.branch_wheels[b]) {
@@ -508,27 +507,8 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   a_ = (v_ - v_old) / h;
   t_ += h;
 
-  // Outputs (the per-wheel ones are written above), as update_outputs() writes them.
-  out_.t_s = t_;
-  out_.x_m = x_;
-  out_.v_mps = v_;
-  out_.a_mps2 = a_;
-  out_.n_wheels = nw;
-  out_.n_diffs = nd;
-  out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw;
-  out_.engine_speed_rpm = w[0] * i_g_ * 60.0 / kTwoPi;
-  out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
-  out_.locks = locks_;
-  for (int k = 0; k < nd; ++k) {
-    // The zero weights are left out: adding +-0 to a sum that starts at +0 changes nothing.
-    const auto kk = static_cast<std::size_t>(k);
-    double dw = 0.0;
-    for (int j = 0; j < dw_count_[kk]; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      dw += dw_nz_weight_[kk][jj] * out_.omega_radps[static_cast<std::size_t>(dw_wheel_[kk][jj])];
-    }
-    out_.speed_difference_radps[kk] = dw;
-  }
+  // Outputs (the per-wheel ones are written above).
+  write_vehicle_outputs(yaw, w[0]);
   out_.kinetic_energy_J = kinetic_energy_n<NS>();
   out_.T_engine_Nm = Te;
   out_.engine_limit_Nm = limit;
@@ -577,14 +557,31 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   return PlantStatus::ok;
 }
 
-void Plant::update_outputs() noexcept {
-  const int nw = nw_;
+void Plant::write_vehicle_outputs(double yaw_force_sum_N, double omega_engine_radps) noexcept {
   out_.t_s = t_;
   out_.x_m = x_;
   out_.v_mps = v_;
   out_.a_mps2 = a_;
-  out_.n_wheels = nw;
+  out_.n_wheels = nw_;
   out_.n_diffs = nd_;
+  out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw_force_sum_N;
+  out_.engine_speed_rpm = omega_engine_radps * i_g_ * 60.0 / kTwoPi;
+  out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
+  out_.locks = locks_;
+  for (int k = 0; k < nd_; ++k) {
+    // The zero weights are left out: adding +-0 to a sum that starts at +0 changes nothing.
+    const auto kk = static_cast<std::size_t>(k);
+    double dw = 0.0;
+    for (int j = 0; j < dw_count_[kk]; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      dw += dw_nz_weight_[kk][jj] * out_.omega_radps[static_cast<std::size_t>(dw_wheel_[kk][jj])];
+    }
+    out_.speed_difference_radps[kk] = dw;
+  }
+}
+
+void Plant::update_outputs() noexcept {
+  const int nw = nw_;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -593,17 +590,7 @@ void Plant::update_outputs() noexcept {
     out_.Fz_N[k] = Fz_[k];
     yaw += (wside_[k] == 0 ? -F_[k] : F_[k]);
   }
-  out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw;
-  out_.engine_speed_rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
-  out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
-  out_.locks = locks_;
-  for (int k = 0; k < nd_; ++k) {
-    const auto& wk = dw_weight_[static_cast<std::size_t>(k)];
-    double dw = 0.0;
-    for (int i = 0; i < nw; ++i)
-      dw += wk[static_cast<std::size_t>(i)] * out_.omega_radps[static_cast<std::size_t>(i)];
-    out_.speed_difference_radps[static_cast<std::size_t>(k)] = dw;
-  }
+  write_vehicle_outputs(yaw, omega_[0]);
   out_.kinetic_energy_J = kinetic_energy();
 }
 

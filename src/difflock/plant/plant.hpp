@@ -189,6 +189,9 @@ class Plant {
   void apply_locks(LockMask new_locks, double* loss_per_diff) noexcept;
   void update_loads() noexcept;
   void update_outputs() noexcept;
+  /// The vehicle-level outputs and the clutch signals (speed differences, from the per-wheel
+  /// omega_radps already written), shared by step_n and update_outputs.
+  void write_vehicle_outputs(double yaw_force_sum_N, double omega_engine_radps) noexcept;
   double kinetic_energy() const noexcept;
 
   TruckParams truck_;
@@ -214,7 +217,6 @@ class Plant {
   std::array<int, kMaxWheels> wshaft_{};             ///< cached layout_.wheel_shaft
   std::array<int, kMaxWheels> wside_{};              ///< cached layout_.wheel_side
   int nw_ = 0, nd_ = 0;
-  std::array<std::array<double, kMaxWheels>, kMaxDiffs> dw_weight_{};  ///< clutch signal weights
   DelayLagActuator engine_;
   std::array<DelayLagActuator, kMaxWheels> brakes_{};
   std::array<DogClutch, kMaxDiffs> clutches_{};
