@@ -23,6 +23,8 @@ Study directory layout (written by `difflock study`; every part is optional here
   estimator/trace.csv, metrics.json       the run used for the estimator evaluation (Fig 5.1)
   coupling.json                           `difflock analyze coupling --format json` (Fig 2.10)
   brake_actuator/<road>/runs.csv          SMC, brake lag x dead time (sensitivity map)
+  .difflock-output.json                   marker: the directory was written by difflock
+                                          (`difflock report DIR` writes only into such a one)
 
 Roads are "split_mu" and "gravel"; controllers "lqr", "mpc", "smc". runs.csv has one row
 per run: run, label, scenario, controller, the tuning overrides (e.g. smc.k1), then the
@@ -222,8 +224,15 @@ def _legend(ax, **kw):
 def _save(fig, out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(out, dpi=110, bbox_inches="tight")
-    _plt().close(fig)
+    # Through a temporary file and a rename, like every file difflock writes: an interrupted
+    # report leaves the previous figure or none, never a truncated PNG.
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+        _plt().close(fig)
     return out
 
 
@@ -1097,9 +1106,12 @@ def write_html(study: Path, figures: list[Figure], findings: list[Finding]) -> P
     parts.append("<h2>Study directory layout</h2><pre>" + html.escape(__doc__.split("Study directory layout", 1)[1].split("The findings table", 1)[0]) + "</pre>")
     parts.append("<script>" + _SCRIPT + "</script></body></html>")
     out = study / "report.html"
-    tmp = study / ".report.html.tmp"
-    tmp.write_text("".join(parts), encoding="utf-8")
-    os.replace(tmp, out)  # never leave a half-written report
+    tmp = study / f".report.html.tmp-{os.getpid()}"
+    try:
+        tmp.write_text("".join(parts), encoding="utf-8")
+        os.replace(tmp, out)  # never leave a half-written report
+    finally:
+        tmp.unlink(missing_ok=True)
     return out
 
 

@@ -2,13 +2,15 @@
 //
 //   difflock analyze model [--layout NAME|FILE] [--locks LIST] [--format table|json]
 //                          [--set model.J_e=...]...
-//   difflock analyze coupling [--format csv|json] [--out FILE] [--points N] [--k-min K]
-//                             [--k-max K] [--set model.J_w=...]...
+//   difflock analyze coupling [--format csv|json] [--out FILE [--force]] [--points N]
+//                             [--k-min K] [--k-max K] [--set model.J_w=...]...
 //   difflock analyze observability [--format table|json] [--set ...]...
-// JSON schemas: DESIGN.md section 6 (extend, never rename).
+// JSON schemas: DESIGN.md section 6 (extend, never rename). --out FILE is written through a
+// temporary file and a rename; an existing FILE is overwritten only with --force.
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -35,6 +37,8 @@ struct AnalyzeOptions {
   std::string locks = "none";
   std::string format = "table";
   std::string out;
+  bool out_given = false;  // `--out ""` is an empty path, not standard output
+  bool force = false;
   std::vector<std::string> sets;
   int points = 61;
   double k_min = 1e-2;
@@ -153,6 +157,8 @@ int run_model(const AnalyzeOptions& o) {
 }
 
 int run_coupling(const AnalyzeOptions& o) {
+  std::filesystem::path out_file;
+  if (o.out_given) out_file = check_output_file(o.out, o.force);
   if (o.points < 2) throw InputError({"command line", 0, "--points"}, "needs at least 2 points");
   if (!(o.k_min > 0.0 && o.k_max > o.k_min)) {
     throw InputError({"command line", 0, "--k-min"}, "needs 0 < --k-min < --k-max");
@@ -182,10 +188,11 @@ int run_coupling(const AnalyzeOptions& o) {
          << "\n";
     }
   }
-  if (o.out.empty()) {
+  if (!o.out_given) {
     std::cout << os.str();
   } else {
-    write_file_atomically(o.out, os.str());
+    std::filesystem::create_directories(out_file.parent_path());
+    write_file_atomically(check_output_file(out_file, o.force), os.str());
   }
   return kExitOk;
 }
@@ -260,11 +267,14 @@ void add_analyze(CLI::App& app, Action& action) {
   coupling->add_option("--format", opts->format, "Output format (default csv)")
       ->check(CLI::IsMember({"csv", "json"}));
   coupling->add_option("--out", opts->out, "Write to FILE instead of standard output");
+  coupling->add_flag("--force", opts->force,
+                     "Overwrite --out FILE if it exists (never a directory or a forbidden path)");
   coupling->add_option("--points", opts->points, "Number of k values")->capture_default_str();
   coupling->add_option("--k-min", opts->k_min, "Smallest k")->capture_default_str();
   coupling->add_option("--k-max", opts->k_max, "Largest k")->capture_default_str();
   coupling->add_option("--set", opts->sets, set_help + " (J_e is set from k)");
-  coupling->callback([opts, &action] {
+  coupling->callback([opts, coupling, &action] {
+    opts->out_given = coupling->count("--out") > 0;
     if (opts->format == "table") opts->format = "csv";
     action = [opts] { return run_coupling(*opts); };
   });

@@ -7,6 +7,9 @@
 // exceptions (printed, status 1). Only the CLI prints.
 
 #include <functional>
+#include <string>
+
+#include "difflock/common/output_dir.hpp"
 
 namespace CLI {
 class App;
@@ -16,11 +19,20 @@ namespace difflock::cli {
 
 using Action = std::function<int()>;
 
-/// Exit statuses of the executable.
+/// Exit statuses of the executable (listed in `difflock --help` and the README).
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;        ///< a run failed for a reason other than input
-inline constexpr int kExitBadInput = 2;       ///< bad flags, files, keys or values
+inline constexpr int kExitFailure = 1;   ///< an internal error: a run failed for a reason other
+                                         ///< than input (disk full, a bug)
+inline constexpr int kExitBadInput = 2;  ///< bad flags, files, keys or values, or a refused --out
 inline constexpr int kExitInterrupted = 130;  ///< SIGINT during a sweep or study (128 + SIGINT)
+
+/// What a writing command records in its output's marker (difflock/common/output_dir.hpp).
+inline OutputRequest output_request(const std::string& command, bool force) {
+  return {command, DIFFLOCK_VERSION, force};
+}
+
+/// Declares `--force` on a command that writes `--out` (the same text everywhere).
+void add_force_flag(CLI::App& cmd, bool& force);
 
 // One registration function per subcommand file; main.cpp calls each of them.
 void add_analyze(CLI::App& app, Action& action);

@@ -2,16 +2,102 @@
 // exit statuses (DESIGN.md section 6: bad input -> one message, status 2).
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <exception>
 #include <iostream>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "difflock/cli/commands.hpp"
 #include "difflock/common/error.hpp"
+
+namespace difflock::cli {
+namespace {
+
+constexpr const char* kFooter =
+    "Exit status: 0 success; 2 bad input (flags, files, keys, values) or a refused --out; "
+    "1 internal error; 130 interrupted (Ctrl-C during sweep or study).\n"
+    "--out: replaced only when it is empty or difflock wrote it (it holds "
+    ".difflock-output.json); --force replaces any other directory or file, but never '/', "
+    "the home directory, or the current directory or one above it.\n";
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j)
+    row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1U : 0U)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// CLI11 reports a misspelt command as "A subcommand is required" or as an extra argument.
+// Walks the words naming (sub)commands and, at the first one that names none, returns the
+// message to print instead: the word, and the nearest command when one is close.
+std::optional<std::string> unknown_command(CLI::App& app, int argc, char** argv) {
+  CLI::App* current = &app;
+  std::string path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word.front() == '-') return std::nullopt;  // options: CLI11's part
+    const auto subs = current->get_subcommands([](CLI::App*) { return true; });
+    if (subs.empty()) return std::nullopt;
+    CLI::App* next = nullptr;
+    std::string best;
+    std::size_t best_d = 3;  // at most two edits, or a prefix, make a plausible typo
+    std::vector<std::string> names;
+    for (CLI::App* s : subs) {
+      const std::string& name = s->get_name();
+      names.push_back(name);
+      if (name == word) next = s;
+      const std::size_t d =
+          name.starts_with(word) && word.size() >= 2 ? 1 : edit_distance(word, name);
+      if (d < best_d) {
+        best_d = d;
+        best = name;
+      }
+    }
+    if (next == nullptr) {
+      std::string msg = "unknown command '" + path + word + "'";
+      if (!best.empty()) {
+        msg += " (did you mean '" + path + best + "'?)";
+      } else {
+        msg += " (commands:";
+        for (std::size_t k = 0; k < names.size(); ++k)
+          msg += (k == 0 ? " " : ", ") + names[k];
+        msg += "; run '" + std::string("difflock ") + path + "--help')";
+      }
+      return msg;
+    }
+    current = next;
+    path += word + " ";
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+void add_force_flag(CLI::App& cmd, bool& force) {
+  cmd.add_flag("--force", force,
+               "replace --out even when difflock did not write it (never '/', the home "
+               "directory, or the current directory or one above it)");
+}
+
+}  // namespace difflock::cli
 
 int main(int argc, char** argv) {
   namespace cli = difflock::cli;
   CLI::App app{"difflock: active differential-lock synchronization for heavy trucks"};
   app.set_version_flag("--version", std::string("difflock ") + DIFFLOCK_VERSION);
+  app.footer(cli::kFooter);  // before the subcommands, which inherit it
   app.require_subcommand(1);
   cli::Action action;
   cli::add_analyze(app, action);
@@ -20,6 +106,10 @@ int main(int argc, char** argv) {
   cli::add_sweep(app, action);
   cli::add_study(app, action);
 
+  if (const auto msg = cli::unknown_command(app, argc, argv)) {
+    std::cerr << "difflock: " << *msg << "\n";
+    return cli::kExitBadInput;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,5 +1,7 @@
 // `difflock report DIR`: figures (PNG) and report.html of a study directory, drawn by
-// python/difflock_report.py with Debian's matplotlib.
+// python/difflock_report.py with Debian's matplotlib. It adds figures/ and report.html to
+// DIR, so DIR must be a directory difflock wrote (its marker, common/output_dir.hpp): a
+// directory of the user's own is refused before anything is written.
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -7,6 +9,7 @@
 #include "difflock/cli/commands.hpp"
 #include "difflock/cli/report_runner.hpp"
 #include "difflock/common/error.hpp"
+#include "difflock/common/output_dir.hpp"
 
 namespace difflock::cli {
 
@@ -17,10 +20,7 @@ void add_report(CLI::App& app, Action& action) {
   cmd->add_option("DIR", *dir, "study directory written by 'difflock study'")->required();
   cmd->callback([&action, dir] {
     action = [dir] {
-      std::error_code ec;
-      if (!std::filesystem::is_directory(*dir, ec)) {
-        throw InputError(InputLocation{*dir, 0, ""}, "not a directory");
-      }
+      check_difflock_output(*dir);
       return run_report(*dir);
     };
   });

@@ -29,9 +29,11 @@ struct SimulateOptions {
   std::vector<std::string> sets;
   std::string out;
   bool no_trace = false;
+  bool force = false;
 };
 
 int simulate(const SimulateOptions& o) {
+  (void)check_output_dir(o.out, o.force);  // a refused --out is reported before any work
   ConfigDocument doc = sim::load_scenario(o.scenario);
   if (!o.controller.empty()) apply_override(doc, "sim.controller=\"" + o.controller + "\"");
   if (!o.engine_mode.empty()) {
@@ -48,7 +50,7 @@ int simulate(const SimulateOptions& o) {
   const sim::RunResult r = sim::run(prep, {.record_trace = !o.no_trace});
 
   // Only now that the run is complete does anything touch the disk.
-  StagedOutputDir out(o.out);
+  StagedOutputDir out(o.out, output_request("simulate", o.force));
   if (!o.no_trace) {
     std::ostringstream csv;
     r.trace.write_csv(csv);
@@ -91,6 +93,7 @@ void add_simulate(CLI::App& app, Action& action) {
   cmd->add_option("--out", o->out, "output directory (trace.csv, metrics.json, config.toml)")
       ->required();
   cmd->add_flag("--no-trace", o->no_trace, "write metrics.json and config.toml only");
+  add_force_flag(*cmd, o->force);
   cmd->callback([o, &action] { action = [o] { return simulate(*o); }; });
 }
 

@@ -26,10 +26,11 @@ struct StudyOptions {
   std::string out = "difflock-study";
   unsigned jobs = 0;
   bool report = true;
+  bool force = false;
 };
 
 int run_study(const StudyOptions& o) {
-  StagedOutputDir out(o.out);
+  StagedOutputDir out(o.out, output_request("study", o.force));
   const study::StudyDefinition def;
   const study::StudyPlan plan = study::make_study_plan(out.staging(), def);
   const auto run = study::simulator_run_function();
@@ -76,6 +77,7 @@ void add_study(CLI::App& app, Action& action) {
   cmd->add_option("--out", o->out, "study directory")->capture_default_str();
   cmd->add_option("--jobs,-j", o->jobs, "worker threads (default: all cores)");
   cmd->add_flag("!--no-report", o->report, "skip the figures and report.html");
+  add_force_flag(*cmd, o->force);
   cmd->callback([o, &action] { action = [o] { return run_study(*o); }; });
 }
 

@@ -32,6 +32,7 @@ struct SweepOptions {
   unsigned jobs = 0;
   bool traces = false;
   std::string out;
+  bool force = false;
 };
 
 std::string index3(std::size_t i) {
@@ -41,6 +42,7 @@ std::string index3(std::size_t i) {
 }
 
 int sweep(const SweepOptions& o) {
+  (void)check_output_dir(o.out, o.force);  // a refused --out is reported before any work
   const study::Grid grid = study::resolve_grid(o.grid, o.controller);
   study::Overrides fixed;
   for (const auto& s : o.sets) {
@@ -50,7 +52,7 @@ int sweep(const SweepOptions& o) {
     }
     fixed.push_back({s.substr(0, eq), s.substr(eq + 1)});
   }
-  StagedOutputDir out(o.out);
+  StagedOutputDir out(o.out, output_request("sweep", o.force));
   std::vector<study::RunSpec> specs;
   const auto tunings = study::expand_grid(grid);
   specs.reserve(tunings.size());
@@ -77,9 +79,8 @@ int sweep(const SweepOptions& o) {
   const auto r = study::run_sweep(specs, run, opt);
 
   if (r.cancelled) {
-    std::filesystem::create_directories(out.target());
-    const auto partial = out.target() / "runs.partial.csv";
-    write_file_atomically(partial, study::format_runs_csv(specs, r.metrics, r.completed));
+    const auto partial = out.write_into_target(
+        "runs.partial.csv", study::format_runs_csv(specs, r.metrics, r.completed));
     std::cerr << "\ndifflock sweep: interrupted after " << r.completed << " of " << specs.size()
               << " runs; wrote " << partial.string() << " (the runs done so far); "
               << (out.target() / "runs.csv").string() << " was not touched\n";
@@ -122,6 +123,7 @@ void add_sweep(CLI::App& app, Action& action) {
   cmd->add_flag("--traces", o->traces,
                 "also write traces/NNN/{trace.csv,metrics.json,config.toml} per run");
   cmd->add_option("--out", o->out, "output directory")->required();
+  add_force_flag(*cmd, o->force);
   cmd->callback([o, &action] { action = [o] { return sweep(*o); }; });
 }
 

@@ -1,21 +1,67 @@
 #pragma once
-// All-or-nothing output directories.
+// Output directories that never lose a user's data, written all or nothing.
+//
+// Rule: difflock replaces only what difflock wrote. Every output directory carries a small
+// marker file, kOutputMarker (JSON naming the command and version; nothing else of the
+// directory depends on it). `--out DIR` may be:
+// - a path that does not exist yet (its missing parents are created),
+// - an existing empty directory (nothing can be lost),
+// - an existing directory with difflock's marker (an earlier output: replaced as a whole).
+// Anything else (a directory without the marker and with entries, a regular file, a
+// symlink, a device) is refused with an InputError, and nothing is touched, unless the
+// caller passes `force` (the CLI's --force). Some paths are refused even with force,
+// because replacing them would take more than an output with it: '/', the home directory,
+// the current directory and every directory above it, and anything under /proc, /sys or
+// /dev.
 //
 // Commands that write several files (simulate, sweep, study) write them into a hidden
 // staging directory beside the target and rename it into place only when every file is
 // complete. A failed or interrupted run therefore leaves either the previous complete
 // directory or nothing: never a half-written one.
+//
+// All checks are design-time: they throw InputError (the CLI prints one line, status 2)
+// before any simulation starts; only failures of the file system during the run itself
+// (disk full, a race with another process) are std::runtime_error.
 
 #include <filesystem>
 #include <string>
 
 namespace difflock {
 
+/// File name of the marker in every output directory difflock writes.
+inline constexpr const char* kOutputMarker = ".difflock-output.json";
+
+/// What an output is written for, and whether a foreign target may be replaced.
+struct OutputRequest {
+  std::string command;  ///< recorded in the marker, e.g. "simulate"
+  std::string version;  ///< difflock version recorded in the marker
+  bool force = false;   ///< replace a target difflock did not write (never a forbidden path)
+};
+
+/// Checks that `target` may become (or replace) an output directory, touching nothing.
+/// Throws InputError (location "--out") naming the path when it is empty, forbidden (see
+/// the file comment), below a file, below a directory that cannot be written, or (without
+/// `force`) an existing target difflock did not write. Returns the absolute, normalized
+/// target path.
+std::filesystem::path check_output_dir(const std::filesystem::path& target, bool force);
+
+/// The same checks for a single output file (`analyze coupling --out FILE`): an existing
+/// directory is always refused, an existing file or symlink unless `force`.
+std::filesystem::path check_output_file(const std::filesystem::path& target, bool force);
+
+/// True when `dir` is a directory holding difflock's marker as a regular file.
+bool is_difflock_output(const std::filesystem::path& dir);
+
+/// Throws InputError naming `dir` unless it is a difflock output directory (used by
+/// `report`, which adds files to an existing study directory).
+void check_difflock_output(const std::filesystem::path& dir);
+
 class StagedOutputDir {
  public:
-  /// Creates a fresh staging directory next to `target`. Throws std::runtime_error if the
-  /// parent cannot be created or written.
-  explicit StagedOutputDir(std::filesystem::path target);
+  /// Runs check_output_dir(target, request.force), then creates a fresh staging directory
+  /// next to `target` (creating missing parents) holding the marker. Throws InputError from
+  /// the check, std::runtime_error if the file system refuses.
+  StagedOutputDir(std::filesystem::path target, OutputRequest request);
   /// Removes the staging directory unless commit() succeeded.
   ~StagedOutputDir();
   StagedOutputDir(const StagedOutputDir&) = delete;
@@ -28,12 +74,20 @@ class StagedOutputDir {
   const std::filesystem::path& target() const noexcept { return target_; }
 
   /// Replaces `target` with the staged directory (the old contents are removed only after
-  /// the new directory is complete). Throws std::runtime_error on failure.
+  /// the new directory is complete). The target is checked again first, since a long run
+  /// gives time for it to change: if it is no longer replaceable, InputError and nothing is
+  /// touched. Throws std::runtime_error if the file system refuses.
   void commit();
+
+  /// Writes one file into the target directory itself, leaving the rest of it as it is
+  /// (runs.partial.csv after an interrupt). A missing or empty target becomes a difflock
+  /// directory (marker included). Returns the path written.
+  std::filesystem::path write_into_target(const std::string& name, const std::string& contents);
 
  private:
   std::filesystem::path target_;
   std::filesystem::path staging_;
+  OutputRequest request_;
   bool committed_ = false;
 };
 
