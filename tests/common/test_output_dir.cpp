@@ -64,6 +64,14 @@ TEST(StagedOutputDir, CommitReplacesPreviousOutput) {
   EXPECT_EQ(slurp(target / "a.txt"), "two");
 }
 
+TEST(StagedOutputDir, AbandonedRunRemovesTheParentsItCreated) {
+  const fs::path root = fresh_dir("parents");
+  fs::create_directories(root);
+  { difflock::StagedOutputDir dir(root / "a" / "b" / "out", kRequest); }
+  EXPECT_FALSE(fs::exists(root / "a"));
+  EXPECT_TRUE(fs::is_empty(root));
+}
+
 TEST(StagedOutputDir, OutputCarriesTheMarker) {
   const fs::path target = fresh_dir("marker") / "out";
   {

@@ -176,23 +176,43 @@ fs::path check_output_file(const fs::path& target, bool force) {
 StagedOutputDir::StagedOutputDir(fs::path target, OutputRequest request)
     : target_(check_output_dir(target, request.force)), request_(std::move(request)) {
   std::error_code ec;
-  fs::create_directories(target_.parent_path(), ec);
-  if (ec) {
-    throw std::runtime_error("cannot create '" + target_.parent_path().string() +
-                             "': " + ec.message());
+  for (fs::path a = target_.parent_path(); !fs::exists(fs::symlink_status(a, ec));
+       a = a.parent_path()) {
+    created_parents_.push_back(a);  // deepest first, the order to remove them in
+    if (a == a.root_path()) break;
   }
-  staging_ =
-      target_.parent_path() / ("." + target_.filename().string() + ".partial-" + unique_suffix());
-  fs::create_directory(staging_, ec);
-  if (ec) throw std::runtime_error("cannot create '" + staging_.string() + "': " + ec.message());
-  write_file_atomically(staging_ / kOutputMarker, marker_text(request_));
+  try {
+    fs::create_directories(target_.parent_path(), ec);
+    if (ec) {
+      throw std::runtime_error("cannot create '" + target_.parent_path().string() +
+                               "': " + ec.message());
+    }
+    staging_ =
+        target_.parent_path() / ("." + target_.filename().string() + ".partial-" + unique_suffix());
+    fs::create_directory(staging_, ec);
+    if (ec) {
+      staging_.clear();  // not ours: it may exist for another reason
+      throw std::runtime_error("cannot create staging directory in '" +
+                               target_.parent_path().string() + "': " + ec.message());
+    }
+    write_file_atomically(staging_ / kOutputMarker, marker_text(request_));
+  } catch (...) {
+    discard();  // a constructor that throws gets no destructor call
+    throw;
+  }
 }
 
 StagedOutputDir::~StagedOutputDir() {
-  if (!committed_) {
-    std::error_code ec;
-    fs::remove_all(staging_, ec);
-  }
+  if (!committed_) discard();
+}
+
+void StagedOutputDir::discard() noexcept {
+  std::error_code ec;
+  if (!staging_.empty()) fs::remove_all(staging_, ec);
+  // The parents this object created go too, if nothing else was put in them meanwhile
+  // (fs::remove deletes only an empty directory).
+  for (const fs::path& p : created_parents_)
+    fs::remove(p, ec);
 }
 
 void StagedOutputDir::commit() {

@@ -25,6 +25,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace difflock {
 
@@ -62,7 +63,8 @@ class StagedOutputDir {
   /// next to `target` (creating missing parents) holding the marker. Throws InputError from
   /// the check, std::runtime_error if the file system refuses.
   StagedOutputDir(std::filesystem::path target, OutputRequest request);
-  /// Removes the staging directory unless commit() succeeded.
+  /// Unless commit() succeeded, removes the staging directory and the parents the
+  /// constructor created (those still empty).
   ~StagedOutputDir();
   StagedOutputDir(const StagedOutputDir&) = delete;
   StagedOutputDir& operator=(const StagedOutputDir&) = delete;
@@ -85,8 +87,11 @@ class StagedOutputDir {
   std::filesystem::path write_into_target(const std::string& name, const std::string& contents);
 
  private:
+  void discard() noexcept;
+
   std::filesystem::path target_;
   std::filesystem::path staging_;
+  std::vector<std::filesystem::path> created_parents_;  ///< removed again if never committed
   OutputRequest request_;
   bool committed_ = false;
 };
