@@ -3,3 +3,9 @@
 # leaves no output behind.
 difflock_add_test(NAME test_cli_bad_input SOURCES test_bad_input.cpp LIBS difflock::test_support)
 add_dependencies(test_cli_bad_input difflock_cli)
+
+# Output safety (issue 12): difflock replaces only what difflock wrote; refused --out paths
+# exit 2 before any work and leave every pre-existing file as it was.
+difflock_add_test(NAME test_cli_output_safety SOURCES test_output_safety.cpp
+                  LIBS difflock::test_support nlohmann_json::nlohmann_json)
+add_dependencies(test_cli_output_safety difflock_cli)
