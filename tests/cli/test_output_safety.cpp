@@ -605,6 +605,29 @@ TEST(OutputSafety, MisspeltCommandGetsADidYouMean) {
   }
 }
 
+TEST(OutputSafety, UnknownOptionIsNamedBeforeAMissingOne) {
+  // CLI11 alone would answer "--out is required": the misspelt option is the real problem.
+  const Dirs d = work_dirs();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"simulate --secnario gravel",
+       "unknown option '--secnario' for 'difflock simulate' (did you mean '--scenario'?)"},
+      {"simulate --froce --out " + (d.area / "x").string(),
+       "unknown option '--froce' for 'difflock simulate' (did you mean '--force'?)"},
+      {"analyze coupling --pionts=3",
+       "unknown option '--pionts' for 'difflock analyze coupling' (did you mean '--points'?)"},
+      {"sweep --controller smc --out " + (d.area / "x").string() + " extra",
+       "unexpected argument 'extra' (run 'difflock sweep --help')"},
+      {"report", "DIR is required (run 'difflock report --help')"},
+  };
+  for (const auto& [args, expected] : cases) {
+    const Outcome o = run(d, args);
+    EXPECT_EQ(o.status, 2) << args;
+    EXPECT_EQ(o.err, "difflock: " + expected + "\n") << args;
+    EXPECT_EQ(o.out, "") << args;
+  }
+  EXPECT_TRUE(fs::is_empty(d.area));
+}
+
 TEST(OutputSafety, HelpListsExitStatusesAndForce) {
   const Dirs d = work_dirs();
   const Outcome o = run(d, "--help");

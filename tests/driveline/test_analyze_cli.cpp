@@ -117,12 +117,7 @@ TEST(AnalyzeCli, BadInputExitsWithStatus2AndOneMessage) {
     const CliRun r = run(c.args);
     EXPECT_EQ(r.status, 2) << c.args << "\n" << r.err;
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << "\n" << r.err;
-    EXPECT_EQ(count_lines(r.err), c.args.find("--format") != std::string::npos ||
-                                          c.args.find("bogus") != std::string::npos
-                                      ? 2  // CLI11 parse errors add the usage hint line
-                                      : 1)
-        << c.args << "\n"
-        << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << c.args << "\n" << r.err;  // parse errors too
     EXPECT_TRUE(r.out.empty()) << c.args;
   }
 }

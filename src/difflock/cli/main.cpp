@@ -83,6 +83,41 @@ std::optional<std::string> unknown_command(CLI::App& app, int argc, char** argv)
   return std::nullopt;
 }
 
+// One line for every CLI11 parse error, naming the command and its help. CLI11 checks for
+// missing required options before it reports an unknown one, so `simulate --secnario x`
+// would say "--out is required"; the unknown word is looked for first and, for an option,
+// the nearest option of that command is suggested.
+std::string parse_error_message(CLI::App& app, const CLI::ParseError& e) {
+  std::vector<CLI::App*> chain{&app};
+  while (!chain.back()->get_subcommands().empty())
+    chain.push_back(chain.back()->get_subcommands().front());
+  std::string command = "difflock";
+  for (std::size_t i = 1; i < chain.size(); ++i)
+    command += " " + chain[i]->get_name();
+  const std::string help = " (run '" + command + " --help')";
+  for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+    const std::vector<std::string> rest = (*it)->remaining();
+    if (rest.empty()) continue;
+    const std::string& word = rest.front();
+    if (word.empty() || word.front() != '-') return "unexpected argument '" + word + "'" + help;
+    const std::string name = word.substr(0, word.find('='));
+    std::string best;
+    std::size_t best_d = 3;
+    for (const CLI::Option* opt : (*it)->get_options()) {
+      for (const std::string& l : opt->get_lnames()) {
+        const std::size_t d = edit_distance(name, "--" + l);
+        if (d < best_d) {
+          best_d = d;
+          best = "--" + l;
+        }
+      }
+    }
+    return "unknown option '" + name + "' for '" + command + "'" +
+           (best.empty() ? help : " (did you mean '" + best + "'?)");
+  }
+  return std::string(e.what()) + help;
+}
+
 }  // namespace
 
 void add_force_flag(CLI::App& cmd, bool& force) {
@@ -119,7 +154,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "difflock: " << e.what() << "\n(run 'difflock --help' for usage)\n";
+    std::cerr << "difflock: " << cli::parse_error_message(app, e) << "\n";
     return cli::kExitBadInput;
   } catch (const difflock::InputError& e) {
     std::cerr << "difflock: " << e.what() << "\n";
