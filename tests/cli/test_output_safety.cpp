@@ -12,8 +12,11 @@
 //   - re-running into difflock's own output replaces it as a whole, with no leftovers;
 //   - --force replaces a foreign directory, a file, or a symlink (not what it points to).
 // Also the CLI's unknown-command message and the exit statuses in --help.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <stdlib.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,6 +26,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "difflock/test/cli_runner.hpp"
@@ -447,6 +451,46 @@ TEST(OutputSafety, SweepThatFailsOnInputLeavesNoDirectoriesBehind) {
   EXPECT_EQ(o.status, 2) << o.err;
   EXPECT_NE(o.err.find("nosuch"), std::string::npos) << o.err;
   EXPECT_TRUE(fs::is_empty(d.area)) << "left behind: " << fs::directory_iterator(d.area)->path();
+}
+
+TEST(OutputSafety, InterruptedSweepIntoANewDirectoryLeavesADifflockDirectory) {
+  // runs.partial.csv goes into the target itself; when the target is new, it is made a
+  // difflock directory, so that the rerun the message invites is not refused.
+  const Dirs d = work_dirs();
+  const fs::path out = d.area / "out";
+  const fs::path grid = d.io / "long_grid.toml";
+  // 8 000 full-length runs: far more than finish in the 1.5 s before the interrupt
+  // (tests/study/test_sweep_cli.cpp measured 800), while a sanitizer build still completes
+  // some.
+  write_file(grid,
+             "[[axis]]\nkey = \"smc.k1\"\nmin = 5\nmax = 50\nn = 4000\nspacing = "
+             "\"linear\"\n[[axis]]\nkey = \"smc.k2\"\nvalues = [16.25, 38.75]\n");
+  const std::string exe = difflock::test::difflock_binary().string();
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    dup2(devnull, STDOUT_FILENO);
+    dup2(devnull, STDERR_FILENO);
+    execl(exe.c_str(), exe.c_str(), "sweep", "--controller", "smc", "--grid", grid.c_str(),
+          "--jobs", "2", "--out", out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_TRUE(fs::is_regular_file(out / "runs.partial.csv"));
+  EXPECT_FALSE(fs::exists(out / "runs.csv"));
+  EXPECT_EQ(marker_of(out).value("command", ""), "sweep");
+  EXPECT_EQ(leftovers(d.area), std::vector<std::string>{});
+
+  const Outcome o = run(d, sweep_args(d) + " --out " + out.string());
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_TRUE(fs::is_regular_file(out / "runs.csv"));
+  EXPECT_FALSE(fs::exists(out / "runs.partial.csv"));  // replaced as a whole
 }
 
 // ---- study (refusals only: a whole study is tests/study/test_sweep_cli.cpp's) ----------
