@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include <pwd.h>
 #include <unistd.h>
 
 #include "difflock/common/error.hpp"
@@ -52,7 +53,12 @@ void refuse_forbidden(const fs::path& p) {
   fs::path resolved = fs::weakly_canonical(p, ec);
   if (ec) resolved = p;
   const fs::path cwd = fs::current_path(ec);
+  // $HOME, or the account's home directory when $HOME is unset (as under some daemons).
   const char* home_env = std::getenv("HOME");
+  if (home_env == nullptr || *home_env == '\0') {
+    const passwd* pw = ::getpwuid(::getuid());
+    home_env = pw != nullptr ? pw->pw_dir : nullptr;
+  }
   fs::path home;
   if (home_env != nullptr && *home_env != '\0') {
     home = fs::weakly_canonical(fs::path(home_env), ec);
