@@ -3,3 +3,8 @@
 # leaves no output behind.
 difflock_add_test(NAME test_cli_bad_input SOURCES test_bad_input.cpp LIBS difflock::test_support)
 add_dependencies(test_cli_bad_input difflock_cli)
+# The corpus of bad invocations (issue 12): >= 60 rows, each refused with status 2, one
+# line naming the key or file, nothing written; plus the map hash and sweep --set checks.
+difflock_add_test(NAME test_cli_bad_input_corpus SOURCES test_bad_input_corpus.cpp
+                  LIBS difflock::test_support)
+add_dependencies(test_cli_bad_input_corpus difflock_cli)

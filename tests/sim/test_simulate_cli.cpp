@@ -48,9 +48,11 @@ TEST(SimulateCli, BadInputExitsTwoWithFileLineKeyAndWritesNothing) {
   write_file(d / "negative.toml", "base = \"gravel\"\n\n[truck]\nmass_kg = -5\n");
   expect_bad_input(
       d, "--scenario " + (d / "negative.toml").string(),
-      (d / "negative.toml").string() + ":4: key 'truck.mass_kg': expected a number > 0, got -5");
+      (d / "negative.toml").string() +
+          ":4: key 'truck.mass_kg': expected a number in [3500, 100000] (N2/N3 trucks are over "
+          "3.5 t; heavy haul combinations under 100 t), got -5");
   expect_bad_input(d, "--set truck.mass_kg='\"heavy\"'",
-                   "--set:1: key 'truck.mass_kg': expected a number > 0, got a string");
+                   "--set:1: key 'truck.mass_kg': expected a number in [3500, 100000]");
   expect_bad_input(d, "--set road.grade_percent=nan", "--set:1: key 'road.grade_percent'");
   expect_bad_input(d, "--set sim.h_s=0.003", "--set:1: key 'sim.h_s': the plant step");
   expect_bad_input(

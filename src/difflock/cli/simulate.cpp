@@ -67,6 +67,13 @@ int simulate(const SimulateOptions& o) {
   out.commit();
 
   const sim::Metrics& m = r.metrics;
+  if (m.end == sim::EndReason::plant_fault) {
+    // Not a result: the integration failed. The outputs stay, for inspecting the trace.
+    std::cerr << "difflock simulate: error: the plant state became non-finite at t = "
+              << m.t_final_s << " s (failure plant:non_finite, a numerical failure); wrote "
+              << out.target().string() << " for inspection\n";
+    return kExitFailure;
+  }
   std::cout << "difflock simulate: " << prep.scenario.name << ", controller " << prep.sim.controller
             << ": " << (m.synchronized ? "synchronized" : "failed: " + sim::failure_reason(m))
             << " (t_final " << m.t_final_s << " s), wrote " << out.target().string() << "\n";

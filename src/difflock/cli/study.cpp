@@ -61,6 +61,7 @@ int run_study(const StudyOptions& o) {
       "(%.0f runs/s); wrote %s\n",
       plan.specs.size(), ok, r.wall_s, opt.jobs, runs_per_s, out.target().string().c_str());
   std::fflush(stdout);
+  if (const int status = non_finite_status("study", r.metrics); status != kExitOk) return status;
   if (!o.report) return kExitOk;
   return run_report(out.target());
 }

@@ -5,6 +5,7 @@
 // runs.csv stays as it was), and the completed runs are written to DIR/runs.partial.csv.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -49,24 +50,57 @@ int sweep(const SweepOptions& o) {
       throw InputError({"--set", 0, s}, "expected KEY=VALUE");
     }
     fixed.push_back({s.substr(0, eq), s.substr(eq + 1)});
+    // A swept key takes every value of its axis: a --set of it has no single meaning.
+    for (const auto& axis : grid.axes) {
+      if (axis.key == fixed.back().key) {
+        throw InputError({"--set", 0, axis.key},
+                         "is swept by the grid " + grid.source +
+                             " ([[axis]] key); remove the --set or the axis");
+      }
+    }
   }
   StagedOutputDir out(o.out);
   std::vector<study::RunSpec> specs;
   const auto tunings = study::expand_grid(grid);
   specs.reserve(tunings.size());
   for (std::size_t i = 0; i < tunings.size(); ++i) {
-    study::Overrides ov = fixed;  // grid values come last, so they win over --set
-    ov.insert(ov.end(), tunings[i].begin(), tunings[i].end());
+    // The user's --set comes last, so it wins over the grid's [fixed] (the last override of
+    // a key wins, in the run and in runs.csv, which records the value actually used).
+    study::Overrides ov = tunings[i];
+    ov.insert(ov.end(), fixed.begin(), fixed.end());
     specs.push_back({o.scenario + "/" + o.controller + "/" + index3(i), o.scenario, o.controller,
                      std::move(ov),
                      o.traces ? out.file("traces/" + index3(i)) : std::filesystem::path()});
   }
   const auto run = study::simulator_run_function();
-  // Bad keys or values would fail every run alike: find out before starting the pool.
+  // Bad keys or values would fail every run alike: find out before starting the pool. The
+  // first tuning is run; the smallest and largest value of every axis are prepared (not
+  // run): a range is an interval, so a value out of range anywhere on an axis is named now
+  // rather than after hours of runs.
   if (!specs.empty()) {
-    study::RunSpec probe = specs.front();
-    probe.trace_dir.clear();
-    (void)run(probe);
+    try {
+      study::RunSpec probe = specs.front();
+      probe.trace_dir.clear();
+      (void)run(probe);
+      for (const auto& axis : grid.axes) {
+        const auto [lo, hi] = std::minmax_element(axis.values.begin(), axis.values.end());
+        for (const double v : {*lo, *hi}) {
+          study::RunSpec one = probe;
+          for (auto& ov : one.overrides) {
+            if (ov.key == axis.key) ov.value = study::format_double(v);
+          }
+          study::check_run_spec(one);
+        }
+      }
+    } catch (const InputError& e) {
+      // The grid's values reach the run as overrides: name the grid, not "--set".
+      const InputLocation& at = e.where();
+      bool from_user = false;
+      for (const auto& f : fixed)
+        from_user = from_user || at.key == f.key;
+      if (at.file != "--set" || from_user) throw;
+      throw InputError({grid.source, 0, at.key}, e.problem());
+    }
   }
 
   InterruptGuard interrupt;
@@ -97,7 +131,7 @@ int sweep(const SweepOptions& o) {
       specs.size(), ok, r.wall_s, opt.jobs,
       r.wall_s > 0 ? static_cast<double>(specs.size()) / r.wall_s : 0.0,
       out.target().string().c_str());
-  return kExitOk;
+  return non_finite_status("sweep", r.metrics);
 }
 
 }  // namespace

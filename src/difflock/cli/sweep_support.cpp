@@ -1,5 +1,7 @@
 #include "difflock/cli/sweep_support.hpp"
 
+#include "difflock/cli/commands.hpp"
+
 #include <unistd.h>
 
 #include <csignal>
@@ -59,6 +61,20 @@ std::function<void(const study::SweepProgress&)> progress_printer(const std::str
                    p.done, p.total, 100.0 * frac, p.elapsed_s, rate);
     }
   };
+}
+
+int non_finite_status(const std::string& what, const std::vector<nlohmann::json>& metrics) {
+  std::size_t bad = 0;
+  for (const auto& m : metrics) {
+    const auto f = m.find("failure");
+    if (f != m.end() && f->is_string() && f->get<std::string>() == "plant:non_finite") ++bad;
+  }
+  if (bad == 0) return kExitOk;
+  std::fprintf(stderr,
+               "difflock %s: error: %zu of %zu runs ended with a non-finite plant state "
+               "(failure plant:non_finite): a numerical failure, not a result\n",
+               what.c_str(), bad, metrics.size());
+  return kExitFailure;
 }
 
 }  // namespace difflock::cli

@@ -1,7 +1,10 @@
 #include "difflock/common/config.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace difflock {
@@ -27,10 +30,14 @@ std::string type_name(const toml::node& n) {
 }
 
 std::string number_text(double x) {
-  std::ostringstream os;
-  os.precision(17);
-  os << x;
-  return os.str();
+  // Shortest text that reads back as x: 0.3, not 0.29999999999999999.
+  // Plain digits within [1e-4, 1e15), as a person writes limits (100000, not 1e+05).
+  const double a = std::abs(x);
+  const bool plain = a == 0.0 || (a >= 1e-4 && a < 1e15);
+  char buf[400];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x,
+                                 plain ? std::chars_format::fixed : std::chars_format::scientific);
+  return std::string(buf, res.ptr);
 }
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
@@ -65,20 +72,113 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
   return {};
 }
 
+void prescan_toml(std::string_view text, const std::string& name) {
+  if (text.size() > kMaxConfigBytes) {
+    throw InputError({name, 0, ""}, "file is " + std::to_string(text.size()) +
+                                        " bytes; a configuration is at most " +
+                                        std::to_string(kMaxConfigBytes) + " bytes (1 MiB)");
+  }
+  int line = 1;
+  int depth = 0;             // open [ and { brackets
+  std::size_t dots = 0;      // '.' in the current dotted run (key components - 1)
+  std::size_t bare_len = 0;  // length of the current bare token
+  const auto fail = [&](const std::string& problem) {
+    throw InputError({name, line, ""}, problem);
+  };
+  const auto is_bare = [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-' || c == '+';
+  };
+  std::size_t i = 0;
+  const std::size_t n = text.size();
+  while (i < n) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      dots = 0;
+      bare_len = 0;
+      ++i;
+      continue;
+    }
+    if (c == '#') {  // comment: skip to the end of the line
+      while (i < n && text[i] != '\n')
+        ++i;
+      continue;
+    }
+    if (c == '"' || c == '\'') {
+      // A string (basic, literal, or multi-line): skip its contents, counting lines. A
+      // quoted key component counts as one component of the dotted run.
+      const bool multi = i + 2 < n && text[i + 1] == c && text[i + 2] == c;
+      const std::size_t open = multi ? 3 : 1;
+      i += open;
+      bool closed = false;
+      while (i < n) {
+        if (text[i] == '\n') {
+          if (!multi) break;  // toml++ reports the unterminated string
+          ++line;
+        }
+        if (c == '"' && text[i] == '\\') {
+          i += 2;
+          continue;
+        }
+        if (text[i] == c && (!multi || (i + 2 < n && text[i + 1] == c && text[i + 2] == c))) {
+          i += open;
+          closed = true;
+          break;
+        }
+        ++i;
+      }
+      if (!closed) return;  // let toml++ report the syntax error at its place
+      bare_len = 0;
+      continue;
+    }
+    if (c == '.') {
+      if (++dots >= kMaxKeyComponents) {
+        fail("dotted key of more than " + std::to_string(kMaxKeyComponents) + " components");
+      }
+      bare_len = 0;
+      ++i;
+      continue;
+    }
+    if (is_bare(c)) {
+      if (++bare_len > kMaxTokenLength) {
+        fail("key or value longer than " + std::to_string(kMaxTokenLength) + " characters");
+      }
+      ++i;
+      continue;
+    }
+    if (c == '[' || c == '{') {
+      if (++depth > kMaxNesting) {
+        fail("nested deeper than " + std::to_string(kMaxNesting) + " arrays or tables");
+      }
+    } else if (c == ']' || c == '}') {
+      depth = std::max(0, depth - 1);
+    }
+    if (c != ' ' && c != '\t') dots = 0;  // '=', ',', brackets ... end a dotted run
+    bare_len = 0;
+    ++i;
+  }
+}
+
 ConfigDocument load_config_file(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw InputError({path.string(), 0, ""}, "no such file");
   }
-  try {
-    return ConfigDocument{toml::parse_file(path.string()), path.string()};
-  } catch (const toml::parse_error& e) {
-    throw InputError({path.string(), static_cast<int>(e.source().begin.line), ""},
-                     "TOML syntax error: " + std::string(e.description()));
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxConfigBytes) {
+    throw InputError({path.string(), 0, ""},
+                     "file is " + std::to_string(size) + " bytes; a configuration is at most " +
+                         std::to_string(kMaxConfigBytes) + " bytes (1 MiB)");
   }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError({path.string(), 0, ""}, "cannot read file");
+  std::string text(std::istreambuf_iterator<char>(in), {});
+  return parse_config_string(text, path.string());
 }
 
 ConfigDocument parse_config_string(std::string_view text, const std::string& name) {
+  prescan_toml(text, name);
   try {
     return ConfigDocument{toml::parse(text, name), name};
   } catch (const toml::parse_error& e) {
@@ -96,10 +196,42 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
     throw InputError({"--set", 0, key},
                      "expected KEY=VALUE, got '" + std::string(assignment) + "'");
   }
+  if (key.size() > kMaxTokenLength) {
+    throw InputError({"--set", 0, key.substr(0, 40) + "..."},
+                     "key longer than " + std::to_string(kMaxTokenLength) + " characters");
+  }
+  if (static_cast<std::size_t>(std::count(key.begin(), key.end(), '.')) >= kMaxKeyComponents) {
+    throw InputError(
+        {"--set", 0, key.substr(0, 40) + "..."},
+        "dotted key of more than " + std::to_string(kMaxKeyComponents) + " components");
+  }
   std::string value(assignment.substr(eq + 1));
+  try {
+    prescan_toml("v = " + value, "--set");
+  } catch (const InputError& e) {
+    throw InputError({"--set", 0, key}, "value: " + e.problem());
+  }
+  std::vector<std::string> parts;
+  std::stringstream ss(key);
+  for (std::string part; std::getline(ss, part, '.');) {
+    if (part.empty()) throw InputError({"--set", 0, key}, "empty component in dotted key");
+    for (const char c : part) {
+      const bool bare = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                        (c >= '0' && c <= '9') || c == '_' || c == '-';
+      if (!bare) {
+        throw InputError(
+            {"--set", 0, key},
+            "expected a dotted key of letters, digits, '_' and '-', got '" + key + "'");
+      }
+    }
+    parts.push_back(part);
+  }
+  if (key.back() == '.') throw InputError({"--set", 0, key}, "empty component in dotted key");
+  // Parse "key = value" as one TOML document, so every table the override creates carries
+  // the "--set" source too: an unknown table is then reported at --set, not at the file.
   toml::table parsed;
   try {
-    parsed = toml::parse("v = " + value, std::string_view("--set"));
+    parsed = toml::parse(key + " = " + value, std::string_view("--set"));
   } catch (const toml::parse_error&) {
     // A bare word (a mode or scenario name) is a string. Parse it as a quoted TOML string
     // so it carries the "--set" source like every other override.
@@ -107,25 +239,28 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
     t.insert("v", value);
     std::ostringstream quoted;
     quoted << toml::toml_formatter{t};
-    parsed = toml::parse(quoted.str(), std::string_view("--set"));
-  }
-  std::vector<std::string> parts;
-  std::stringstream ss(key);
-  for (std::string part; std::getline(ss, part, '.');) {
-    if (part.empty()) throw InputError({"--set", 0, key}, "empty component in dotted key");
-    parts.push_back(part);
+    std::string text = quoted.str();
+    text.replace(0, text.find('='), key + " ");
+    try {
+      parsed = toml::parse(text, std::string_view("--set"));
+    } catch (const toml::parse_error& e) {
+      throw InputError({"--set", 0, key}, "TOML syntax error: " + std::string(e.description()));
+    }
   }
   toml::table* t = &doc.root;
+  toml::table* from = &parsed;
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
     toml::node* n = t->get(parts[i]);
+    toml::table* sub = from->get(parts[i])->as_table();
     if (n == nullptr) {
-      t->insert(parts[i], toml::table{});
-      n = t->get(parts[i]);
+      t->insert(parts[i], std::move(*sub));
+      return;
     }
     if (!n->is_table()) {
       throw InputError({"--set", 0, key}, "'" + parts[i] + "' is a value, not a table");
     }
     t = n->as_table();
+    from = sub;
   }
   if (const toml::node* old = t->get(parts.back()); old != nullptr && old->is_table()) {
     throw InputError({"--set", 0, key}, "is a table; set one of its keys instead");
@@ -133,7 +268,7 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
   // Erase, then insert: assigning over an existing value would keep the old value's
   // source position, and errors must point at the --set that supplied the value.
   t->erase(parts.back());
-  t->insert(parts.back(), std::move(*parsed.get("v")));
+  t->insert(parts.back(), std::move(*from->get(parts.back())));
 }
 
 std::string to_toml_string(const toml::table& table) {
@@ -146,13 +281,19 @@ std::string to_toml_string(const toml::table& table) {
 std::string NumberRule::describe() const {
   const bool has_min = std::isfinite(min);
   const bool has_max = std::isfinite(max);
+  std::string d;
   if (has_min && has_max) {
-    return std::string("a number in ") + (min_exclusive ? "(" : "[") + number_text(min) + ", " +
-           number_text(max) + (max_exclusive ? ")" : "]");
+    d = std::string("a number in ") + (min_exclusive ? "(" : "[") + number_text(min) + ", " +
+        number_text(max) + (max_exclusive ? ")" : "]");
+  } else if (has_min) {
+    d = std::string("a number ") + (min_exclusive ? "> " : ">= ") + number_text(min);
+  } else if (has_max) {
+    d = std::string("a number ") + (max_exclusive ? "< " : "<= ") + number_text(max);
+  } else {
+    d = "a finite number";
   }
-  if (has_min) return std::string("a number ") + (min_exclusive ? "> " : ">= ") + number_text(min);
-  if (has_max) return std::string("a number ") + (max_exclusive ? "< " : "<= ") + number_text(max);
-  return "a finite number";
+  if (why != nullptr) d += std::string(" (") + why + ")";
+  return d;
 }
 
 bool NumberRule::accepts(double x) const {

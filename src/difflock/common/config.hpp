@@ -34,7 +34,21 @@ struct ConfigDocument {
   std::string file;  ///< path as given, or a name like "<built-in split-mu>"
 };
 
-/// Parses a TOML file. Throws InputError (file, line) on a missing file or a syntax error.
+/// Limits checked before any text reaches the TOML parser (toml++ 3.3 recurses per key
+/// component and per nesting level: a dotted key of 50 000 components overflows the stack).
+/// Real configurations use keys of at most 3 components, 3 levels of nesting and files of a
+/// few kB, so these leave orders of magnitude of room.
+inline constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;  ///< 1 MiB per file
+inline constexpr std::size_t kMaxKeyComponents = 16;                  ///< "a.b.c": 3 components
+inline constexpr int kMaxNesting = 16;                                ///< open [ and { at once
+inline constexpr std::size_t kMaxTokenLength = 256;  ///< one bare key or value, in characters
+
+/// Checks `text` against the limits above (file size, dotted-key components, nesting,
+/// token length) without parsing it. Throws InputError naming `name` and the line.
+void prescan_toml(std::string_view text, const std::string& name);
+
+/// Parses a TOML file. Throws InputError (file, line) on a missing file, a file over the
+/// limits above or a syntax error.
 ConfigDocument load_config_file(const std::filesystem::path& path);
 
 /// Parses TOML text held in memory (built-in defaults). `name` appears in messages.
@@ -50,16 +64,29 @@ void apply_override(ConfigDocument& doc, std::string_view assignment);
 std::string to_toml_string(const toml::table& table);
 
 /// Allowed range of a number. Non-finite values are always rejected.
+///
+/// Every key a module reads gets a physically meaningful range at its read site, with the
+/// reason or source in `why` (shown in the message: "expected a number in [0, 2] (peak
+/// friction of rubber on any road), got 5"). The open-ended any()/positive()/non_negative()
+/// are for tests and for values bounded by a later cross-key check.
 struct NumberRule {
   double min = -std::numeric_limits<double>::infinity();
   double max = std::numeric_limits<double>::infinity();
   bool min_exclusive = false;
   bool max_exclusive = false;
+  const char* why = nullptr;  ///< reason or source of the range, for messages
 
   static NumberRule any() { return {}; }
   static NumberRule positive() { return {0.0, std::numeric_limits<double>::infinity(), true}; }
   static NumberRule non_negative() { return {0.0}; }
-  static NumberRule closed(double lo, double hi) { return {lo, hi}; }
+  /// [lo, hi]
+  static NumberRule closed(double lo, double hi, const char* why = nullptr) {
+    return {lo, hi, false, false, why};
+  }
+  /// (lo, hi]: a quantity that must be strictly above lo (usually 0)
+  static NumberRule above(double lo, double hi, const char* why = nullptr) {
+    return {lo, hi, true, false, why};
+  }
   /// Human-readable description, e.g. "a number > 0".
   std::string describe() const;
   bool accepts(double x) const;

@@ -1,16 +1,44 @@
 #include "difflock/common/error.hpp"
 
+#include <string_view>
+
 namespace difflock {
+
+namespace {
+
+/// `text` on one line: control characters escaped (\xNN), cut after `max_chars` (keys and
+/// file names come from the user and may hold anything a quoted TOML key can).
+std::string one_line(std::string_view text, std::size_t max_chars) {
+  std::string out;
+  for (const char c : text) {
+    if (out.size() >= max_chars) {
+      out += "...";
+      break;
+    }
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      static const char* const hex = "0123456789abcdef";
+      out += "\\x";
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 std::string format_input_error(const InputLocation& where, const std::string& problem) {
   std::string out;
   if (!where.file.empty()) {
-    out += where.file;
+    out += one_line(where.file, 4096);
     if (where.line > 0) out += ":" + std::to_string(where.line);
     out += ": ";
   }
-  if (!where.key.empty()) out += "key '" + where.key + "': ";
-  out += problem;
+  if (!where.key.empty()) out += "key '" + one_line(where.key, 200) + "': ";
+  out += one_line(problem, 4096);
   return out;
 }
 

@@ -23,21 +23,46 @@ struct MonitorKey {
   double ActuatorMonitorConfig::*member;
   NumberRule rule;
 };
+// Torques are bounded by the largest brake (100 kN m, truck.brake_capacity_Nm's range) or
+// engine torque at the transmission output; times by an hour (sim.duration_s's range),
+// which also keeps every count of ECU ticks far inside an int.
+constexpr double kTorque = 1e5;
+constexpr double kTime = 3600.0;
 const MonitorKey kMonitorKeys[] = {
-    {"engine_abs_tol_Nm", &ActuatorMonitorConfig::engine_abs_tol_Nm, NumberRule::positive()},
-    {"engine_rel_tol", &ActuatorMonitorConfig::engine_rel_tol, NumberRule::non_negative()},
-    {"engine_persist_s", &ActuatorMonitorConfig::engine_persist_s, NumberRule::positive()},
-    {"brake_window_s", &ActuatorMonitorConfig::brake_window_s, NumberRule::positive()},
-    {"brake_extra_Nm", &ActuatorMonitorConfig::brake_extra_Nm, NumberRule::positive()},
-    {"brake_missing_Nm", &ActuatorMonitorConfig::brake_missing_Nm, NumberRule::positive()},
-    {"brake_persist_s", &ActuatorMonitorConfig::brake_persist_s, NumberRule::positive()},
-    {"baseline_tau_s", &ActuatorMonitorConfig::baseline_tau_s, NumberRule::positive()},
-    {"baseline_max_Nm", &ActuatorMonitorConfig::baseline_max_Nm, NumberRule::non_negative()},
-    {"brake_active_Nm", &ActuatorMonitorConfig::brake_active_Nm, NumberRule::non_negative()},
-    {"standstill_radps", &ActuatorMonitorConfig::standstill_radps, NumberRule::non_negative()},
-    {"max_wheel_step_radps", &ActuatorMonitorConfig::max_wheel_step_radps, NumberRule::positive()},
-    {"max_speed_step_mps", &ActuatorMonitorConfig::max_speed_step_mps, NumberRule::positive()},
+    {"engine_abs_tol_Nm", &ActuatorMonitorConfig::engine_abs_tol_Nm,
+     NumberRule::above(0.0, kTorque, "a torque")},
+    {"engine_rel_tol", &ActuatorMonitorConfig::engine_rel_tol,
+     NumberRule::closed(0.0, 10.0, "a fraction of the request")},
+    {"engine_persist_s", &ActuatorMonitorConfig::engine_persist_s,
+     NumberRule::above(0.0, kTime, "a time")},
+    {"brake_window_s", &ActuatorMonitorConfig::brake_window_s,
+     NumberRule::above(0.0, 10.0, "a few ECU ticks; see its tick range")},
+    {"brake_extra_Nm", &ActuatorMonitorConfig::brake_extra_Nm,
+     NumberRule::above(0.0, kTorque, "a torque")},
+    {"brake_missing_Nm", &ActuatorMonitorConfig::brake_missing_Nm,
+     NumberRule::above(0.0, kTorque, "a torque")},
+    {"brake_persist_s", &ActuatorMonitorConfig::brake_persist_s,
+     NumberRule::above(0.0, kTime, "a time")},
+    {"baseline_tau_s", &ActuatorMonitorConfig::baseline_tau_s,
+     NumberRule::above(0.0, kTime, "a time")},
+    {"baseline_max_Nm", &ActuatorMonitorConfig::baseline_max_Nm,
+     NumberRule::closed(0.0, kTorque, "a torque")},
+    {"brake_active_Nm", &ActuatorMonitorConfig::brake_active_Nm,
+     NumberRule::closed(0.0, kTorque, "a torque")},
+    {"standstill_radps", &ActuatorMonitorConfig::standstill_radps,
+     NumberRule::closed(0.0, 20.0, "a creep wheel speed")},
+    {"max_wheel_step_radps", &ActuatorMonitorConfig::max_wheel_step_radps,
+     NumberRule::above(0.0, 1000.0, "below the supervisor's wheel speed bound range")},
+    {"max_speed_step_mps", &ActuatorMonitorConfig::max_speed_step_mps,
+     NumberRule::above(0.0, 100.0, "below the supervisor's speed bound range")},
 };
+
+// Cost weights of the LQR, MPC and SMC: beyond 1e15 (or below 1e-15) relative to the unit
+// weights, the Riccati equation and the QP's Hessian lose every digit of a double
+// (eps = 2.2e-16); the thesis grids span 1e4..1e8.
+const NumberRule kWeight = NumberRule::closed(0.0, 1e15, "a cost weight; 1e15 exhausts doubles");
+const NumberRule kPositiveWeight =
+    NumberRule::closed(1e-15, 1e15, "a cost weight; 1e+-15 exhaust doubles");
 
 template <std::size_t N>
 toml::array to_toml_array(const std::array<double, N>& a) {
@@ -93,10 +118,14 @@ ControllerKind parse_controller_kind(std::string_view name, const InputLocation&
 
 SupervisorConfig read_supervisor(const ConfigTable& t) {
   SupervisorConfig c;
-  const NumberRule pos = NumberRule::positive();
-  c.omega_controller_radps = t.number("omega_controller_radps", c.omega_controller_radps, pos);
-  c.omega_lb_radps = t.number("omega_lb_radps", c.omega_lb_radps, NumberRule::non_negative());
-  c.omega_ub_radps = t.number("omega_ub_radps", c.omega_ub_radps, pos);
+  // Speed differences the supervisor acts on: a few rad/s (thesis 2.3); 100 rad/s between
+  // two wheels is 50 m/s of slip at r = 0.5 m.
+  const NumberRule dw = NumberRule::above(0.0, 100.0, "a wheel speed difference");
+  const NumberRule time = NumberRule::above(0.0, kTime, "a time");
+  c.omega_controller_radps = t.number("omega_controller_radps", c.omega_controller_radps, dw);
+  c.omega_lb_radps = t.number("omega_lb_radps", c.omega_lb_radps,
+                              NumberRule::closed(0.0, 100.0, "a wheel speed difference"));
+  c.omega_ub_radps = t.number("omega_ub_radps", c.omega_ub_radps, dw);
   if (!(c.omega_ub_radps > c.omega_lb_radps)) {
     t.fail("omega_ub_radps", "must be greater than omega_lb_radps");
   }
@@ -107,19 +136,22 @@ SupervisorConfig read_supervisor(const ConfigTable& t) {
     t.fail("omega_controller_radps", "must be greater than omega_ub_radps");
   }
   c.kappa_ref = t.number("kappa_ref", c.kappa_ref, {0.0, 1.0, false, true});
-  c.timeout_s = t.number("timeout_s", c.timeout_s, pos);
+  c.timeout_s = t.number("timeout_s", c.timeout_s, time);
   const std::string policy =
       t.string("reference_policy", std::string(to_string(c.policy)), {"keep_sign", "yaw_cancel"});
   c.policy = policy == "keep_sign" ? RefSidePolicy::keep_sign : RefSidePolicy::yaw_cancel;
-  c.max_wheel_speed_radps = t.number("max_wheel_speed_radps", c.max_wheel_speed_radps, pos);
-  c.max_speed_mps = t.number("max_speed_mps", c.max_speed_mps, pos);
-  c.plausibility_time_s = t.number("plausibility_time_s", c.plausibility_time_s, pos);
-  c.plausibility_margin_mps =
-      t.number("plausibility_margin_mps", c.plausibility_margin_mps, NumberRule::non_negative());
-  c.wheel_stuck_time_s = t.number("wheel_stuck_time_s", c.wheel_stuck_time_s, pos);
-  c.lock_switch_timeout_s = t.number("lock_switch_timeout_s", c.lock_switch_timeout_s, pos);
-  c.lock_engage_time_s =
-      t.number("lock_engage_time_s", c.lock_engage_time_s, NumberRule::non_negative());
+  c.max_wheel_speed_radps =
+      t.number("max_wheel_speed_radps", c.max_wheel_speed_radps,
+               NumberRule::above(0.0, 1000.0, "1000 rad/s is 1800 km/h at r = 0.5 m"));
+  c.max_speed_mps = t.number("max_speed_mps", c.max_speed_mps,
+                             NumberRule::above(0.0, 200.0, "a plausibility bound on speed"));
+  c.plausibility_time_s = t.number("plausibility_time_s", c.plausibility_time_s, time);
+  c.plausibility_margin_mps = t.number("plausibility_margin_mps", c.plausibility_margin_mps,
+                                       NumberRule::closed(0.0, 100.0, "a speed"));
+  c.wheel_stuck_time_s = t.number("wheel_stuck_time_s", c.wheel_stuck_time_s, time);
+  c.lock_switch_timeout_s = t.number("lock_switch_timeout_s", c.lock_switch_timeout_s, time);
+  c.lock_engage_time_s = t.number("lock_engage_time_s", c.lock_engage_time_s,
+                                  NumberRule::closed(0.0, 5.0, "clutch.t_engage_s's range"));
   t.finish();
   return c;
 }
@@ -129,11 +161,11 @@ LqrTuning read_lqr(const ConfigTable& t) {
   const char* keys[6] = {"q1", "q2", "q3", "q4", "q5", "q6"};
   for (std::size_t i = 0; i < 6; ++i) {
     // All > 0: every state and integral must be seen by the cost (detectability).
-    c.q[i] = t.number(keys[i], c.q[i], NumberRule::positive());
+    c.q[i] = t.number(keys[i], c.q[i], kPositiveWeight);
   }
-  c.r = read_array(t, "r", c.r, NumberRule::positive());
-  c.integral_limit_rads =
-      t.number("integral_limit_rads", c.integral_limit_rads, NumberRule::positive());
+  c.r = read_array(t, "r", c.r, kPositiveWeight);
+  c.integral_limit_rads = t.number("integral_limit_rads", c.integral_limit_rads,
+                                   NumberRule::above(0.0, 1e4, "an integral of rad/s, rad"));
   t.finish();
   return c;
 }
@@ -142,8 +174,8 @@ MpcTuning read_mpc(const ConfigTable& t) {
   MpcTuning c;
   const char* keys[3] = {"q1", "q2", "q3"};
   for (std::size_t i = 0; i < 3; ++i)
-    c.q[i] = t.number(keys[i], c.q[i], NumberRule::non_negative());
-  c.r = read_array(t, "r", c.r, NumberRule::positive());
+    c.q[i] = t.number(keys[i], c.q[i], kWeight);
+  c.r = read_array(t, "r", c.r, kPositiveWeight);
   t.finish();
   return c;
 }
@@ -153,12 +185,14 @@ SmcTuning read_smc(const ConfigTable& t) {
   const char* kkeys[3] = {"k1", "k2", "k3"};
   const char* qkeys[3] = {"q1", "q2", "q3"};
   for (std::size_t i = 0; i < 3; ++i)
-    c.k[i] = t.number(kkeys[i], c.k[i], NumberRule::non_negative());
+    c.k[i] = t.number(kkeys[i], c.k[i], NumberRule::closed(0.0, 1e6, "a sliding gain, 1/s"));
   for (std::size_t i = 0; i < 3; ++i)
-    c.q[i] = t.number(qkeys[i], c.q[i], NumberRule::non_negative());
-  c.phi_radps = t.number("phi_radps", c.phi_radps, NumberRule::positive());
+    c.q[i] = t.number(qkeys[i], c.q[i], kWeight);
+  c.phi_radps = t.number("phi_radps", c.phi_radps,
+                         NumberRule::above(0.0, 100.0, "a boundary layer of wheel speed"));
   // > 0: B̃ᵀQB̃ has rank N < 5 inputs, so ε alone makes the SMC's QP strictly convex.
-  c.effort_eps = t.number("effort_eps", c.effort_eps, NumberRule::positive());
+  c.effort_eps =
+      t.number("effort_eps", c.effort_eps, NumberRule::closed(1e-15, 1.0, "a regularization"));
   t.finish();
   return c;
 }

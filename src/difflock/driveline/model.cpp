@@ -18,9 +18,11 @@ void check_positive(double x, const char* key) {
 
 ModelParams params_from_config(const ConfigTable& t, const ModelParams& defaults) {
   ModelParams p = defaults;
-  p.J_e = t.number("J_e", p.J_e, NumberRule::positive());
-  p.J_w = t.number("J_w", p.J_w, NumberRule::positive());
-  p.r = t.number("r", p.r, NumberRule::positive());
+  // The truck's ranges (truck.engine_inertia_kgm2 times a crawler gear squared,
+  // truck.wheel_inertia_kgm2, truck.wheel_radius_m), with margin for other vehicles.
+  p.J_e = t.number("J_e", p.J_e, NumberRule::above(0.0, 1e5, "50 kg m^2 x 25^2 at the output"));
+  p.J_w = t.number("J_w", p.J_w, NumberRule::above(0.0, 1000.0, "one wheel end"));
+  p.r = t.number("r", p.r, NumberRule::closed(0.1, 2.0, "a wheel radius"));
   t.finish();
   return p;
 }

@@ -325,9 +325,10 @@ Topology from_config(const ConfigTable& t, bool finish) {
     DifferentialSpec s;
     s.name = name;
     s.where = diffs.where(name);
-    s.ratio = d.required_number("ratio", NumberRule::positive());
-    s.input_inertia_kgm2 =
-        d.number("input_inertia_kgm2", kDefaultShaftInertia_kgm2, NumberRule::positive());
+    s.ratio =
+        d.required_number("ratio", NumberRule::above(0.0, 20.0, "differential ratios: 1..7.2"));
+    s.input_inertia_kgm2 = d.number("input_inertia_kgm2", kDefaultShaftInertia_kgm2,
+                                    NumberRule::above(0.0, 50.0, "a differential box"));
     if (!d.has("out_a")) d.fail("out_a", "differential '" + name + "' needs two outputs");
     if (!d.has("out_b")) d.fail("out_b", "differential '" + name + "' needs two outputs");
     s.out = {d.string("out_a", ""), d.string("out_b", "")};

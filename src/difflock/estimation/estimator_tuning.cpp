@@ -19,8 +19,11 @@ std::array<double, 4> to_arr(const std::vector<double>& v) {
 
 EstimatorTuning from_config(const ConfigTable& tbl) {
   EstimatorTuning t;
-  const NumberRule nonneg = NumberRule::non_negative();
-  const NumberRule pos = NumberRule::positive();
+  // Noise variances in the model's units (rad/s, m/s, N): 1e12 is a standard deviation of
+  // 1e6, far beyond any signal of the truck; below 1e-15 a measurement is exact to the
+  // last digit of a double, and the filter's gain matrices lose their rank.
+  const NumberRule nonneg = NumberRule::closed(0.0, 1e12, "a variance");
+  const NumberRule pos = NumberRule::closed(1e-15, 1e12, "a measurement variance");
   t.q_omega = to_arr(tbl.numbers("q_omega", to_vec(t.q_omega), 4, nonneg));
   t.q_speed = tbl.number("q_speed", t.q_speed, nonneg);
   t.q_force = to_arr(tbl.numbers("q_force", to_vec(t.q_force), 4, nonneg));

@@ -7,9 +7,15 @@ namespace difflock::plant {
 ClutchParams clutch_from_config(const ConfigTable& t) {
   const ClutchParams d;
   ClutchParams p;
-  p.omega_lb_radps = t.number("omega_lb_radps", d.omega_lb_radps, NumberRule::non_negative());
-  p.omega_ub_radps = t.number("omega_ub_radps", d.omega_ub_radps, NumberRule::positive());
-  p.t_engage_s = t.number("t_engage_s", d.t_engage_s, NumberRule::non_negative());
+  // Dog clutches engage at a speed difference of a few rad/s at most (thesis 2.3: 0.2..1.5);
+  // 20 rad/s across a clutch would shear its teeth.
+  const NumberRule window = NumberRule::closed(0.0, 20.0, "dog clutches engage below a few rad/s");
+  p.omega_lb_radps = t.number("omega_lb_radps", d.omega_lb_radps, window);
+  p.omega_ub_radps =
+      t.number("omega_ub_radps", d.omega_ub_radps,
+               NumberRule::above(0.0, 20.0, "dog clutches engage below a few rad/s"));
+  p.t_engage_s = t.number("t_engage_s", d.t_engage_s,
+                          NumberRule::closed(0.0, 5.0, "pneumatic shift forks: 0.1..1 s"));
   if (!(p.omega_ub_radps > p.omega_lb_radps)) {
     t.fail("omega_ub_radps", "must be greater than omega_lb_radps");
   }

@@ -7,8 +7,12 @@ namespace difflock::plant {
 DriverParams driver_from_config(const ConfigTable& t) {
   const DriverParams d;
   DriverParams p;
-  p.kp_Nm_per_mps = t.number("kp_Nm_per_mps", d.kp_Nm_per_mps, NumberRule::non_negative());
-  p.ki_Nm_per_m = t.number("ki_Nm_per_m", d.ki_Nm_per_m, NumberRule::non_negative());
+  // Gains that saturate the engine (some 40 kN m at the transmission output) within 1 mm/s
+  // of speed error or 1 mm of distance are no driver model any more.
+  p.kp_Nm_per_mps = t.number("kp_Nm_per_mps", d.kp_Nm_per_mps,
+                             NumberRule::closed(0.0, 1e6, "full torque within 1 cm/s"));
+  p.ki_Nm_per_m = t.number("ki_Nm_per_m", d.ki_Nm_per_m,
+                           NumberRule::closed(0.0, 1e6, "full torque within 1 cm"));
   t.finish();
   return p;
 }

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "difflock/plant/random.hpp"
@@ -35,18 +37,26 @@ FrictionMap constant_map(double mu) {
 RoadParams road_from_config(const ConfigTable& t) {
   const RoadParams d;
   RoadParams p;
-  const auto pos = NumberRule::positive();
-  const auto nonneg = NumberRule::non_negative();
+  using R = NumberRule;
+  // Peak friction of rubber on any road surface: ice 0.05..0.1, dry asphalt 0.8..1.2; 2 is
+  // beyond racing slicks. Negative friction does not exist.
+  const R mu = R::closed(0.0, 2.0, "peak friction of rubber on any road");
   p.type = t.string("type", d.type, kRoadTypes);
-  p.grade_percent = t.number("grade_percent", d.grade_percent, NumberRule::closed(-100.0, 100.0));
-  p.start_m = t.number("start_m", d.start_m, nonneg);
+  p.grade_percent =
+      t.number("grade_percent", d.grade_percent,
+               R::closed(-50.0, 50.0, "steepest public roads: 35 %; off-road truck limit"));
+  p.start_m =
+      t.number("start_m", d.start_m, R::closed(0.0, kMaxRoadLength_m, "a road under 100 km"));
   p.approach_surface = t.string("approach_surface", d.approach_surface, surface_names());
   p.left_surface = t.string("left_surface", d.left_surface, surface_names());
   p.right_surface = t.string("right_surface", d.right_surface, surface_names());
-  p.gravel_mean = t.number("gravel_mean", d.gravel_mean, NumberRule::any());
-  p.gravel_std = t.number("gravel_std", d.gravel_std, nonneg);
-  p.gravel_spacing_m = t.number("gravel_spacing_m", d.gravel_spacing_m, pos);
-  p.gravel_length_m = t.number("gravel_length_m", d.gravel_length_m, pos);
+  p.gravel_mean = t.number("gravel_mean", d.gravel_mean, mu);
+  p.gravel_std = t.number("gravel_std", d.gravel_std,
+                          R::closed(0.0, 2.0, "a spread of friction values, within mu's range"));
+  p.gravel_spacing_m = t.number("gravel_spacing_m", d.gravel_spacing_m,
+                                R::closed(0.01, 100.0, "samples 1 cm..100 m apart"));
+  p.gravel_length_m = t.number("gravel_length_m", d.gravel_length_m,
+                               R::above(0.0, kMaxRoadLength_m, "a road under 100 km"));
   p.gravel_window = static_cast<int>(t.integer("gravel_window", d.gravel_window, 1, 100000));
   p.gravel_seed_left = static_cast<std::uint64_t>(
       t.integer("gravel_seed_left", static_cast<long long>(d.gravel_seed_left), 0));
@@ -57,9 +67,19 @@ RoadParams road_from_config(const ConfigTable& t) {
   p.map_file = t.string("map_file", d.map_file);
   p.map_surface = t.string("map_surface", d.map_surface, surface_names());
   p.map_loose = t.boolean("map_loose", d.map_loose);
+  p.map_fnv1a = t.string("map_fnv1a", d.map_fnv1a);
   if (p.type == "map" && p.map_file.empty()) t.fail("map_file", "required when type = \"map\"");
   if (p.gravel_length_m < p.gravel_spacing_m) {
     t.fail("gravel_length_m", "must be at least gravel_spacing_m");
+  }
+  // Each profile holds length / spacing + window samples, twice over while it is built.
+  const double samples = p.gravel_length_m / p.gravel_spacing_m + p.gravel_window;
+  if (samples > static_cast<double>(kMaxProfileSamples)) {
+    t.fail(t.has("gravel_spacing_m") && !t.has("gravel_length_m") ? "gravel_spacing_m"
+                                                                  : "gravel_length_m",
+           "gravel_length_m / gravel_spacing_m + gravel_window = " +
+               std::to_string(static_cast<long long>(samples)) + " samples per profile; at most " +
+               std::to_string(kMaxProfileSamples));
   }
   t.finish();
   return p;
@@ -84,6 +104,7 @@ void to_config(const RoadParams& p, toml::table& o) {
   o.insert_or_assign("map_file", p.map_file);
   o.insert_or_assign("map_surface", p.map_surface);
   o.insert_or_assign("map_loose", p.map_loose);
+  if (!p.map_fnv1a.empty()) o.insert_or_assign("map_fnv1a", p.map_fnv1a);
 }
 
 std::vector<double> gravel_profile(double mean, double stddev, double spacing_m, double length_m,
@@ -107,11 +128,56 @@ std::vector<double> gravel_profile(double mean, double stddev, double spacing_m,
 }
 
 constexpr double kMaxMapDistance_m = 1e9;
+/// A friction map of kMaxProfileSamples rows is some 30 MB of text.
+constexpr std::uintmax_t kMaxMapBytes = 64u << 20;
 
-void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, FrictionMap& right) {
+std::string fnv1a_hex(std::string_view bytes) {
+  // FNV-1a, 64 bit (offset basis and prime of the published FNV specification).
+  std::uint64_t h = 14695981039346656037ULL;
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string printable_excerpt(std::string_view text, std::size_t max_chars) {
+  std::string out;
+  for (const char c : text) {
+    if (out.size() >= max_chars) {
+      out += "...";
+      break;
+    }
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7f) {
+      out += c;
+    } else {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\x%02x", u);
+      out += esc;
+    }
+  }
+  return out;
+}
+
+std::string load_friction_csv(const std::filesystem::path& file, FrictionMap& left,
+                              FrictionMap& right) {
   const std::string name = file.string();
-  std::ifstream in(file);
-  if (!in) throw InputError({name, 0, ""}, "cannot open friction map");
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (!ec && size > kMaxMapBytes) {
+    throw InputError({name, 0, ""}, "friction map is " + std::to_string(size) + " bytes; at most " +
+                                        std::to_string(kMaxMapBytes));
+  }
+  std::ifstream file_in(file, std::ios::binary);
+  if (!file_in) throw InputError({name, 0, ""}, "cannot open friction map");
+  const std::string bytes(std::istreambuf_iterator<char>(file_in), {});
+  std::string_view body(bytes);
+  // A UTF-8 byte order mark (spreadsheet exports write one) is not part of the header.
+  if (body.starts_with("\xEF\xBB\xBF")) body.remove_prefix(3);
+  std::istringstream in{std::string(body)};
   left = {};
   right = {};
   std::string line;
@@ -129,9 +195,14 @@ void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, Fri
       }
       if (h != "distance_m,mu_left,mu_right") {
         throw InputError({name, line_no, ""},
-                         "expected the header 'distance_m,mu_left,mu_right', got '" + line + "'");
+                         "expected the header 'distance_m,mu_left,mu_right', got '" +
+                             printable_excerpt(line, 60) + "'");
       }
       continue;
+    }
+    if (left.d_m.size() >= static_cast<std::size_t>(kMaxProfileSamples)) {
+      throw InputError({name, line_no, ""},
+                       "more than " + std::to_string(kMaxProfileSamples) + " rows");
     }
     double v[3];
     std::stringstream ss(line);
@@ -147,7 +218,8 @@ void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, Fri
         if (cell.find_first_not_of(" \t", used) != std::string::npos)
           throw std::invalid_argument("");
       } catch (const std::exception&) {
-        throw InputError({name, line_no, cols[c]}, "expected a number, got '" + cell + "'");
+        throw InputError({name, line_no, cols[c]},
+                         "expected a number, got '" + printable_excerpt(cell, 40) + "'");
       }
       if (!std::isfinite(v[c])) throw InputError({name, line_no, cols[c]}, "must be finite");
       // A distance beyond a million km is a typo; bounding it also keeps d + 1 m (the
@@ -156,6 +228,10 @@ void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, Fri
         throw InputError({name, line_no, cols[c]}, "must be within [-1e9, 1e9] m");
       }
       if (c > 0 && v[c] < 0.0) throw InputError({name, line_no, cols[c]}, "must be >= 0");
+      if (c > 0 && v[c] > 2.0) {
+        throw InputError({name, line_no, cols[c]},
+                         "must be <= 2 (peak friction of rubber on any road)");
+      }
     }
     std::string extra;
     if (std::getline(ss, extra, ',')) throw InputError({name, line_no, ""}, "more than 3 columns");
@@ -175,6 +251,7 @@ void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, Fri
     right.d_m.push_back(right.d_m[0] + 1.0);
     right.mu.push_back(right.mu[0]);
   }
+  return fnv1a_hex(bytes);
 }
 
 Road::Road(const RoadParams& p, const std::filesystem::path& base_dir) : params_(p) {
@@ -210,7 +287,15 @@ Road::Road(const RoadParams& p, const std::filesystem::path& base_dir) : params_
     shape_[0].loose = shape_[1].loose = p.map_loose;
     std::filesystem::path file(p.map_file);
     if (file.is_relative() && !base_dir.empty()) file = base_dir / file;
-    load_friction_csv(file, maps_[0], maps_[1]);
+    map_fnv1a_ = load_friction_csv(file, maps_[0], maps_[1]);
+    if (!p.map_fnv1a.empty() && p.map_fnv1a != map_fnv1a_) {
+      throw InputError({"", 0, "road.map_fnv1a"},
+                       "the friction map " + file.string() +
+                           " has changed since this "
+                           "configuration was written (its FNV-1a is " +
+                           map_fnv1a_ + ", recorded " + p.map_fnv1a +
+                           "); restore it, or remove road.map_fnv1a to accept it");
+    }
   } else {
     throw InputError({"", 0, "road.type"}, "unknown road type '" + p.type + "'");
   }

@@ -49,9 +49,17 @@ struct RoadParams {
   std::string map_file;             ///< CSV path (relative to the config file's folder)
   std::string map_surface = "dry";  ///< tire shape used with the map's mu
   bool map_loose = false;           ///< loose surface: gravel rolling resistance
+  /// FNV-1a 64 hash of the map file's bytes, 16 hex digits. Written into the resolved
+  /// config.toml; when set, Road refuses a map file whose content has changed since.
+  std::string map_fnv1a;
 
   friend bool operator==(const RoadParams&, const RoadParams&) = default;
 };
+
+/// Longest road section (start_m, gravel_length_m, map distances) accepted: 100 km.
+inline constexpr double kMaxRoadLength_m = 1e5;
+/// Most samples in one gravel profile or friction map (8 MB of doubles each).
+inline constexpr long long kMaxProfileSamples = 1000000;
 
 RoadParams road_from_config(const ConfigTable& road_table);
 void to_config(const RoadParams& p, toml::table& out);
@@ -110,6 +118,8 @@ class Road {
   }
   const FrictionMap& map(Track track) const noexcept { return maps_[static_cast<int>(track)]; }
   const RoadParams& params() const noexcept { return params_; }
+  /// FNV-1a hash of the map file (type "map"), "" for the other types.
+  const std::string& map_fnv1a() const noexcept { return map_fnv1a_; }
 
  private:
   RoadParams params_;
@@ -118,6 +128,7 @@ class Road {
   Surface approach_;
   Surface shape_[2];
   FrictionMap maps_[2];
+  std::string map_fnv1a_;
 };
 
 /// The gravel profile of (4.1) for one seed (values at d = 0, spacing, ..., length).
@@ -127,7 +138,11 @@ class Road {
 std::vector<double> gravel_profile(double mean, double stddev, double spacing_m, double length_m,
                                    int window, std::uint64_t seed);
 
-/// Reads a "distance_m,mu_left,mu_right" CSV file. Throws InputError with file and line.
-void load_friction_csv(const std::filesystem::path& file, FrictionMap& left, FrictionMap& right);
+/// Reads a "distance_m,mu_left,mu_right" CSV file (a UTF-8 byte order mark is skipped; at
+/// most 64 MiB and kMaxProfileSamples rows; mu in [0, 2]). Returns the FNV-1a 64 hash of
+/// the file's bytes as 16 hex digits. Throws InputError with file and line; text quoted
+/// from the file is cut short and non-printable bytes are escaped (\xNN).
+std::string load_friction_csv(const std::filesystem::path& file, FrictionMap& left,
+                              FrictionMap& right);
 
 }  // namespace difflock::plant

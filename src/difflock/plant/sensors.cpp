@@ -6,8 +6,10 @@ SensorParams sensors_from_config(const ConfigTable& t) {
   const SensorParams d;
   SensorParams p;
   p.wheel_speed_noise_radps =
-      t.number("wheel_speed_noise_radps", d.wheel_speed_noise_radps, NumberRule::non_negative());
-  p.speed_noise_mps = t.number("speed_noise_mps", d.speed_noise_mps, NumberRule::non_negative());
+      t.number("wheel_speed_noise_radps", d.wheel_speed_noise_radps,
+               NumberRule::closed(0.0, 5.0, "below the clutch window scale; ABS sensors: 0.05"));
+  p.speed_noise_mps = t.number("speed_noise_mps", d.speed_noise_mps,
+                               NumberRule::closed(0.0, 2.0, "below walking pace"));
   p.seed = static_cast<std::uint64_t>(t.integer("seed", static_cast<long long>(d.seed), 0));
   t.finish();
   return p;

@@ -29,57 +29,112 @@ double TruckParams::full_load_torque_Nm(double rpm) const noexcept {
 TruckParams truck_from_config(const ConfigTable& t) {
   const TruckParams d;
   TruckParams p;
-  const auto pos = NumberRule::positive();
-  const auto nonneg = NumberRule::non_negative();
-  p.mass_kg = t.number("mass_kg", d.mass_kg, pos);
-  p.steer_axle_load_kg = t.number("steer_axle_load_kg", d.steer_axle_load_kg, pos);
-  p.wheel_radius_m = t.number("wheel_radius_m", d.wheel_radius_m, pos);
-  p.cg_height_m = t.number("cg_height_m", d.cg_height_m, nonneg);
-  p.wheelbase_m = t.number("wheelbase_m", d.wheelbase_m, pos);
-  p.tandem_spacing_m = t.number("tandem_spacing_m", d.tandem_spacing_m, nonneg);
-  p.track_width_m = t.number("track_width_m", d.track_width_m, pos);
-  p.wheel_inertia_kgm2 = t.number("wheel_inertia_kgm2", d.wheel_inertia_kgm2, pos);
+  using R = NumberRule;
+  // Ranges: every value a road-legal rigid or heavy-haul truck can have, with margin (the
+  // default truck is DESIGN.md 3.1). A value outside is a typo or a unit error.
+  p.mass_kg = t.number("mass_kg", d.mass_kg,
+                       R::closed(3500.0, 100000.0,
+                                 "N2/N3 trucks are over 3.5 t; heavy haul "
+                                 "combinations under 100 t"));
+  p.steer_axle_load_kg =
+      t.number("steer_axle_load_kg", d.steer_axle_load_kg,
+               R::closed(500.0, 20000.0, "steer axles carry 0.5..20 t (EU limit 10 t)"));
+  p.wheel_radius_m = t.number("wheel_radius_m", d.wheel_radius_m,
+                              R::closed(0.25, 0.8, "truck tires on 17.5..24.5 in rims"));
+  p.cg_height_m = t.number("cg_height_m", d.cg_height_m,
+                           R::above(0.3, 3.0, "above the axles, below the 4 m height limit"));
+  p.wheelbase_m =
+      t.number("wheelbase_m", d.wheelbase_m, R::closed(2.0, 10.0, "rigid trucks: 2.5..7 m"));
+  p.tandem_spacing_m = t.number("tandem_spacing_m", d.tandem_spacing_m,
+                                R::closed(0.0, 3.0, "bogie spreads 1.3..1.85 m"));
+  p.track_width_m =
+      t.number("track_width_m", d.track_width_m, R::closed(1.2, 2.6, "EU width limit 2.55 m"));
+  p.wheel_inertia_kgm2 =
+      t.number("wheel_inertia_kgm2", d.wheel_inertia_kgm2,
+               R::closed(1.0, 500.0, "one twin wheel end with hub and brake: 20..100 kg m^2"));
   p.intermediate_shaft_inertia_kgm2 =
-      t.number("intermediate_shaft_inertia_kgm2", d.intermediate_shaft_inertia_kgm2, pos);
-  p.engine_inertia_kgm2 = t.number("engine_inertia_kgm2", d.engine_inertia_kgm2, pos);
-  p.engine_idle_rpm = t.number("engine_idle_rpm", d.engine_idle_rpm, pos);
-  p.engine_curve_rpm = t.numbers("engine_curve_rpm", d.engine_curve_rpm, 0, nonneg);
-  p.engine_curve_Nm =
-      t.numbers("engine_curve_Nm", d.engine_curve_Nm, p.engine_curve_rpm.size(), nonneg);
-  if (p.engine_curve_rpm.size() < 2) t.fail("engine_curve_rpm", "needs at least 2 points");
+      t.number("intermediate_shaft_inertia_kgm2", d.intermediate_shaft_inertia_kgm2,
+               R::above(0.0, 50.0, "a differential box: below 1 kg m^2"));
+  p.engine_inertia_kgm2 =
+      t.number("engine_inertia_kgm2", d.engine_inertia_kgm2,
+               R::above(0.0, 50.0, "VECTO: 1.3 + 0.41 + 0.27 V[L], 5..7 kg m^2 for 13..17 L"));
+  p.engine_idle_rpm = t.number("engine_idle_rpm", d.engine_idle_rpm,
+                               R::closed(300.0, 1500.0, "truck diesels idle at 500..800 rpm"));
+  p.engine_curve_rpm =
+      t.numbers("engine_curve_rpm", d.engine_curve_rpm, 0,
+                R::closed(0.0, 6000.0, "truck diesels govern at 1 900..2 600 rpm"));
+  if (p.engine_curve_rpm.size() < 2 || p.engine_curve_rpm.size() > 64) {
+    t.fail("engine_curve_rpm",
+           "needs 2..64 points, got " + std::to_string(p.engine_curve_rpm.size()));
+  }
+  // Read without a length first, so a mismatch names both keys and both lengths.
+  p.engine_curve_Nm = t.numbers("engine_curve_Nm", d.engine_curve_Nm, 0,
+                                R::closed(0.0, 5000.0, "the largest truck engines give 3 700 N m"));
+  if (p.engine_curve_Nm.size() != p.engine_curve_rpm.size()) {
+    t.fail("engine_curve_Nm",
+           "has " + std::to_string(p.engine_curve_Nm.size()) + " points but engine_curve_rpm has " +
+               std::to_string(p.engine_curve_rpm.size()) + "; they pair up point by point");
+  }
   for (std::size_t i = 1; i < p.engine_curve_rpm.size(); ++i) {
     if (!(p.engine_curve_rpm[i] > p.engine_curve_rpm[i - 1])) {
       t.fail("engine_curve_rpm",
              "must be strictly increasing (entry " + std::to_string(i + 1) + ")");
     }
   }
-  p.engine_drag_torque_Nm = t.number("engine_drag_torque_Nm", d.engine_drag_torque_Nm, nonneg);
-  p.engine_dead_time_s = t.number("engine_dead_time_s", d.engine_dead_time_s, nonneg);
-  p.engine_lag_s = t.number("engine_lag_s", d.engine_lag_s, nonneg);
-  p.gear_ratios = t.numbers("gear_ratios", d.gear_ratios, 0, pos);
-  if (p.gear_ratios.empty()) t.fail("gear_ratios", "needs at least one gear");
-  p.gearbox_efficiency =
-      t.number("gearbox_efficiency", d.gearbox_efficiency, {0.0, 1.0, true, false});
-  p.ia_ratio = t.number("ia_ratio", d.ia_ratio, pos);
-  p.iw_ratio = t.number("iw_ratio", d.iw_ratio, pos);
-  p.transfer_case_ratio = t.number("transfer_case_ratio", d.transfer_case_ratio, pos);
-  p.brake_capacity_Nm = t.number("brake_capacity_Nm", d.brake_capacity_Nm, nonneg);
-  p.brake_dead_time_s = t.number("brake_dead_time_s", d.brake_dead_time_s, nonneg);
-  p.brake_lag_s = t.number("brake_lag_s", d.brake_lag_s, nonneg);
-  p.brake_rate_limit_Nm_per_s =
-      t.number("brake_rate_limit_Nm_per_s", d.brake_rate_limit_Nm_per_s, pos);
-  p.brake_zero_speed_radps = t.number("brake_zero_speed_radps", d.brake_zero_speed_radps, pos);
+  p.engine_drag_torque_Nm = t.number("engine_drag_torque_Nm", d.engine_drag_torque_Nm,
+                                     R::closed(0.0, 1000.0, "motored friction: 100..300 N m"));
+  p.engine_dead_time_s = t.number("engine_dead_time_s", d.engine_dead_time_s,
+                                  R::closed(0.0, 0.5, "injection and turbo: tens of ms"));
+  p.engine_lag_s =
+      t.number("engine_lag_s", d.engine_lag_s, R::closed(0.0, 3.0, "turbo lag: up to about 1 s"));
+  p.gear_ratios = t.numbers("gear_ratios", d.gear_ratios, 0,
+                            R::closed(0.5, 25.0, "truck gearboxes: 0.73 overdrive..17 crawler"));
+  if (p.gear_ratios.empty() || p.gear_ratios.size() > 32) {
+    t.fail("gear_ratios",
+           "needs 1..32 gears (scenario.gear), got " + std::to_string(p.gear_ratios.size()));
+  }
+  p.gearbox_efficiency = t.number("gearbox_efficiency", d.gearbox_efficiency,
+                                  R::above(0.5, 1.0, "geared transmissions: 0.9..0.99"));
+  p.ia_ratio = t.number("ia_ratio", d.ia_ratio, R::closed(0.2, 5.0, "through-drive tandems: 1:1"));
+  p.iw_ratio = t.number("iw_ratio", d.iw_ratio, R::closed(1.0, 15.0, "truck axles: 2.5..7.2"));
+  p.transfer_case_ratio = t.number("transfer_case_ratio", d.transfer_case_ratio,
+                                   R::closed(0.5, 3.0, "transfer cases: 1.0..2.5"));
+  p.brake_capacity_Nm =
+      t.number("brake_capacity_Nm", d.brake_capacity_Nm,
+               R::closed(1000.0, 100000.0, "22.5 in air disc brakes: 20..30 kN m per wheel end"));
+  p.brake_dead_time_s = t.number("brake_dead_time_s", d.brake_dead_time_s,
+                                 R::closed(0.0, 0.5, "ECE R13: full pressure within 0.6 s"));
+  p.brake_lag_s =
+      t.number("brake_lag_s", d.brake_lag_s, R::closed(0.0, 1.0, "air brakes: 0.02..0.3 s"));
+  p.brake_rate_limit_Nm_per_s = t.number("brake_rate_limit_Nm_per_s", d.brake_rate_limit_Nm_per_s,
+                                         R::above(0.0, 1e8, "full capacity in no less than 1 ms"));
+  p.brake_zero_speed_radps = t.number("brake_zero_speed_radps", d.brake_zero_speed_radps,
+                                      R::above(0.0, 10.0, "a creep speed: 10 rad/s is 18 km/h"));
   p.rolling_resistance_paved =
-      t.number("rolling_resistance_paved", d.rolling_resistance_paved, nonneg);
+      t.number("rolling_resistance_paved", d.rolling_resistance_paved,
+               R::closed(0.0, 0.05, "ISO 28580 truck tires: 0.004..0.012"));
   p.rolling_resistance_gravel =
-      t.number("rolling_resistance_gravel", d.rolling_resistance_gravel, nonneg);
-  p.drag_area_m2 = t.number("drag_area_m2", d.drag_area_m2, nonneg);
-  p.air_density_kgpm3 = t.number("air_density_kgpm3", d.air_density_kgpm3, nonneg);
-  p.gravity_mps2 = t.number("gravity_mps2", d.gravity_mps2, pos);
-  p.relaxation_length_m = t.number("relaxation_length_m", d.relaxation_length_m, pos);
-  p.slip_min_speed_mps = t.number("slip_min_speed_mps", d.slip_min_speed_mps, pos);
+      t.number("rolling_resistance_gravel", d.rolling_resistance_gravel,
+               R::closed(0.0, 0.3, "loose gravel 0.02..0.04, deep sand up to 0.3"));
+  p.drag_area_m2 =
+      t.number("drag_area_m2", d.drag_area_m2, R::closed(0.0, 20.0, "C_d A of trucks: 4..8 m^2"));
+  p.air_density_kgpm3 = t.number("air_density_kgpm3", d.air_density_kgpm3,
+                                 R::closed(0.0, 1.6, "1.225 at sea level, 1.5 at -40 C"));
+  p.gravity_mps2 = t.number("gravity_mps2", d.gravity_mps2,
+                            R::closed(9.7, 9.9, "9.78 at the equator, 9.83 at the poles"));
+  p.relaxation_length_m =
+      t.number("relaxation_length_m", d.relaxation_length_m,
+               R::closed(0.05, 3.0, "measured truck tire relaxation lengths: 0.2..1.5 m"));
+  p.slip_min_speed_mps = t.number("slip_min_speed_mps", d.slip_min_speed_mps,
+                                  R::above(0.0, 5.0, "a regularization near standstill"));
   if (!(p.steer_axle_load_kg < p.mass_kg)) {
     t.fail("steer_axle_load_kg", "must be less than mass_kg");
+  }
+  // Load transfer dz = m a h / L: a CG above the wheelbase would lift the steer axle at
+  // moderate decelerations, outside the model's contact assumptions.
+  if (!(p.cg_height_m < p.wheelbase_m)) t.fail("cg_height_m", "must be less than wheelbase_m");
+  if (!(p.tandem_spacing_m < p.wheelbase_m)) {
+    t.fail("tandem_spacing_m", "must be less than wheelbase_m");
   }
   t.finish();
   return p;

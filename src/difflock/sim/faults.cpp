@@ -32,12 +32,13 @@ bool FaultConfig::any() const noexcept {
 
 FaultConfig faults_from_config(const ConfigTable& t) {
   FaultConfig f;
-  const NumberRule time = NumberRule::non_negative();
+  const NumberRule time = NumberRule::closed(0.0, 3600.0, "within sim.duration_s's range");
   f.wheel_speed =
       pick<WheelSpeedFault>(kWheelSpeedFaults, t.string("wheel_speed", "none", kWheelSpeedFaults));
   f.wheel_speed_wheel = static_cast<int>(t.integer("wheel_speed_wheel", 1, 1, kWheels));
   f.wheel_speed_t_s = t.number("wheel_speed_t_s", 0.0, time);
-  f.speed_bias_mps = t.number("speed_bias_mps", 0.0, NumberRule::closed(-100.0, 100.0));
+  f.speed_bias_mps =
+      t.number("speed_bias_mps", 0.0, NumberRule::closed(-50.0, 50.0, "up to +-180 km/h of bias"));
   f.speed_bias_t_s = t.number("speed_bias_t_s", 0.0, time);
   f.brake = pick<BrakeFault>(kBrakeFaults, t.string("brake", "none", kBrakeFaults));
   f.brake_wheel = static_cast<int>(t.integer("brake_wheel", 1, 1, kWheels));

@@ -55,6 +55,11 @@ ConfigDocument load_scenario(const std::string& name_or_file) {
                          ") nor a file" + (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
   }
   ConfigDocument doc = load_config_file(name_or_file);
+  // An empty file (or one of comments only) would silently run the defaults.
+  if (doc.root.empty()) {
+    throw InputError({name_or_file, 0, ""},
+                     "empty: nothing to run (set base = \"split-mu\" or tables)");
+  }
   const toml::node* base = doc.root.get("base");
   if (base == nullptr) return doc;
   const ConfigTable root(doc);

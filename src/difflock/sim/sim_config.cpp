@@ -38,20 +38,35 @@ long long SimConfig::steps_per_tick() const noexcept {
 
 SimConfig sim_config_from(const ConfigTable& t) {
   SimConfig c;
-  c.h_s = t.number("h_s", c.h_s, NumberRule{0.0, 0.1, true, false});
-  c.ecu_period_s = t.number("ecu_period_s", c.ecu_period_s, NumberRule{0.0, 1.0, true, false});
+  using R = NumberRule;
+  // The tire relaxation lag sigma/|v| and the wheel dynamics need steps of a millisecond or
+  // less; below 10 us a run is over 1e8 steps (and Ts/h over 1e4), nothing gains from it.
+  c.h_s = t.number("h_s", c.h_s, R::closed(1e-5, 0.01, "explicit plant integration step"));
+  c.ecu_period_s = t.number("ecu_period_s", c.ecu_period_s,
+                            R::closed(1e-3, 0.1, "ECU tasks run at 1..100 ms; the thesis: 10 ms"));
   const double ratio = c.ecu_period_s / c.h_s;
   const double n = std::round(ratio);
   if (n < 1.0 || std::abs(ratio - n) > kDivisibilityRelTol * ratio) {
     t.fail("h_s", "the plant step " + text(c.h_s) + " s must divide sim.ecu_period_s = " +
                       text(c.ecu_period_s) + " s (ratio " + text(ratio) + " is not an integer)");
   }
-  c.duration_s = t.number("duration_s", c.duration_s, NumberRule{0.0, 3600.0, true, false});
-  c.hold_after_lock_s =
-      t.number("hold_after_lock_s", c.hold_after_lock_s, NumberRule::non_negative());
+  c.duration_s =
+      t.number("duration_s", c.duration_s, R::above(0.0, 3600.0, "one hour of simulated time"));
+  c.hold_after_lock_s = t.number("hold_after_lock_s", c.hold_after_lock_s,
+                                 R::closed(0.0, 3600.0, "at most a run's duration"));
   c.end_on_lock = t.boolean("end_on_lock", c.end_on_lock);
-  c.stop_speed_mps = t.number("stop_speed_mps", c.stop_speed_mps, NumberRule::non_negative());
+  c.stop_speed_mps = t.number("stop_speed_mps", c.stop_speed_mps,
+                              R::closed(0.0, 2.0, "walking pace: above it the truck moves"));
+  // Bounded above: ratio <= 1e4 by the ranges of h_s and ecu_period_s, so this is exact.
   c.trace_decimation = t.integer("trace_decimation", c.steps_per_tick(), 1, 1000000);
+  // The trace is held in memory: one row of some 60 doubles per trace_decimation steps.
+  const double rows = c.duration_s / (c.h_s * static_cast<double>(c.trace_decimation));
+  if (rows > static_cast<double>(kMaxTraceRows)) {
+    t.fail(t.has("trace_decimation") ? "trace_decimation" : "duration_s",
+           "sim.duration_s / (sim.h_s * sim.trace_decimation) = " + text(std::ceil(rows)) +
+               " trace rows; at most " + std::to_string(kMaxTraceRows) +
+               " (raise sim.trace_decimation)");
+  }
   c.controller = t.string("controller", c.controller, controller_names());
   c.lock_at_start = diff_set(t, "lock_at_start");
   c.lock_request = diff_set(t, "lock_request");

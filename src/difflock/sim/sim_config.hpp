@@ -42,6 +42,10 @@ struct SimConfig {
   long long steps_per_tick() const noexcept;
 };
 
+/// Largest trace a run may record (rows of duration_s / (h_s * trace_decimation)): about
+/// 250 MB of doubles in memory and as CSV. The default 30 s run records 3 000 rows.
+inline constexpr long long kMaxTraceRows = 500000;
+
 /// Controllers `sim.controller` accepts.
 inline const std::vector<std::string>& controller_names() {
   static const std::vector<std::string> names{"none", "lqr", "mpc", "smc"};

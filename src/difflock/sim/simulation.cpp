@@ -1,9 +1,11 @@
 #include "difflock/sim/simulation.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 
+#include "difflock/plant/actuators.hpp"
 #include "difflock/plant/dog_clutch.hpp"
 #include "difflock/plant/driver.hpp"
 #include "difflock/plant/road.hpp"
@@ -104,6 +106,16 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable&,
 }
 #endif
 
+/// Longest dead time, in ECU ticks, the controller's actuator monitor models (0: no
+/// controller in this build).
+int control_max_delay_ticks() {
+#if defined(DIFFLOCK_SIM_WITH_CONTROL)
+  return control::ActuatorMonitor::kMaxDelay;
+#else
+  return 0;
+#endif
+}
+
 /// Errors raised after the tables were read (building the road, the plant) know their key
 /// but not where it was written: find it in the document. Errors without a key come from
 /// the combination the scenario asks for (the engine cannot hold the entry speed in this
@@ -117,6 +129,41 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable&,
   root.table(key.substr(0, dot)).fail(key.substr(dot + 1), e.problem());
 }
 
+/// The plant delays its actuators by whole plant steps (at most
+/// DelayLagActuator::kMaxDelaySteps) and the ECU's actuator monitor by whole ECU ticks (at
+/// most ActuatorMonitor::kMaxDelay): a dead time must fit both, and be a multiple of h_s
+/// (anything else would be rounded without a word).
+void check_dead_times(const ConfigTable& truck, const plant::TruckParams& t, const SimConfig& sim) {
+  using plant::DelayLagActuator;
+  const int max_ticks = control_max_delay_ticks();
+  for (const auto& [key, value] : {std::pair{"engine_dead_time_s", t.engine_dead_time_s},
+                                   std::pair{"brake_dead_time_s", t.brake_dead_time_s}}) {
+    const double steps = value / sim.h_s;
+    char what[200];
+    if (steps > DelayLagActuator::kMaxDelaySteps + 0.5) {
+      std::snprintf(what, sizeof what,
+                    "%g s is %.0f plant steps of sim.h_s = %g s; the actuator delay holds at "
+                    "most %d steps",
+                    value, steps, sim.h_s, DelayLagActuator::kMaxDelaySteps);
+      truck.fail(key, what);
+    }
+    if (std::abs(steps - std::round(steps)) > 1e-6 * std::max(1.0, steps)) {
+      std::snprintf(what, sizeof what,
+                    "%g s must be a whole number of plant steps of sim.h_s = %g s (the "
+                    "actuator delays whole steps)",
+                    value, sim.h_s);
+      truck.fail(key, what);
+    }
+    if (max_ticks > 0 && value / sim.ecu_period_s > max_ticks + 0.5) {
+      std::snprintf(what, sizeof what,
+                    "%g s is longer than the actuator monitor's %d ECU ticks of "
+                    "sim.ecu_period_s = %g s",
+                    value, max_ticks, sim.ecu_period_s);
+      truck.fail(key, what);
+    }
+  }
+}
+
 }  // namespace
 
 ScenarioParams scenario_from_config(const ConfigTable& t) {
@@ -124,8 +171,12 @@ ScenarioParams scenario_from_config(const ConfigTable& t) {
   p.name = t.string("name", p.name);
   p.layout = t.string("layout", p.layout, {"6x4"});
   p.gear = static_cast<int>(t.integer("gear", p.gear, 1, 32));
-  p.entry_speed_kmh = t.number("entry_speed_kmh", p.entry_speed_kmh, NumberRule{0.0, 200.0, true});
-  p.x0_m = t.number("x0_m", p.x0_m);
+  p.entry_speed_kmh =
+      t.number("entry_speed_kmh", p.entry_speed_kmh,
+               NumberRule::above(0.0, 130.0, "trucks are limited to 90 km/h (EU 92/6/EEC)"));
+  p.x0_m = t.number(
+      "x0_m", p.x0_m,
+      NumberRule::closed(-plant::kMaxRoadLength_m, plant::kMaxRoadLength_m, "a road under 100 km"));
   t.finish();
   return p;
 }
@@ -159,6 +210,7 @@ PreparedScenario prepare(const ConfigDocument& doc) {
         .fail("gear", "expected a gear in [1, " + std::to_string(setup.truck.gear_count()) +
                           "] of truck.gear_ratios, got " + std::to_string(prep.scenario.gear));
   }
+  check_dead_times(root.table("truck"), setup.truck, prep.sim);
   prep.controller = controller_factory(root, sim_table, prep.sim, setup, prep.scenario.gear);
   root.finish();
 
@@ -175,6 +227,8 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   } catch (const InputError& e) {
     relocate(e, root, "name");
   }
+  // The resolved config records the map's content, so that a rerun checks it is the same.
+  road.map_fnv1a = setup.road->map_fnv1a();
   setup.plant.layout = prep.scenario.layout;
   setup.plant.gear = prep.scenario.gear;
   setup.plant.x0_m = prep.scenario.x0_m;

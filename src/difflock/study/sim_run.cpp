@@ -10,16 +10,28 @@
 
 namespace difflock::study {
 
+namespace {
+
+sim::PreparedScenario prepared(const RunSpec& spec) {
+  ConfigDocument doc = sim::load_scenario(spec.scenario);
+  if (!spec.controller.empty()) apply_override(doc, "sim.controller=\"" + spec.controller + "\"");
+  std::vector<std::string> sets;
+  sets.reserve(spec.overrides.size());
+  for (const auto& o : spec.overrides)
+    sets.push_back(o.key + "=" + o.value);
+  sim::apply_overrides(doc, sets);
+  return sim::prepare(doc);
+}
+
+}  // namespace
+
+void check_run_spec(const RunSpec& spec) {
+  (void)prepared(spec);
+}
+
 RunFunction simulator_run_function() {
   return [](const RunSpec& spec) -> nlohmann::json {
-    ConfigDocument doc = sim::load_scenario(spec.scenario);
-    if (!spec.controller.empty()) apply_override(doc, "sim.controller=\"" + spec.controller + "\"");
-    std::vector<std::string> sets;
-    sets.reserve(spec.overrides.size());
-    for (const auto& o : spec.overrides)
-      sets.push_back(o.key + "=" + o.value);
-    sim::apply_overrides(doc, sets);
-    const sim::PreparedScenario prep = sim::prepare(doc);
+    const sim::PreparedScenario prep = prepared(spec);
     const bool trace = !spec.trace_dir.empty();
     const sim::RunResult r =
         sim::run(prep, {.record_trace = trace, .measure_controller_time = false});

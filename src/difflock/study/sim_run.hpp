@@ -17,4 +17,9 @@ namespace difflock::study {
 /// Thread-safe: each call prepares and runs its own world and controller.
 RunFunction simulator_run_function();
 
+/// Reads and prepares `spec` exactly as the run function does (every key, range and
+/// cross-key check, the controller design) without simulating: a sweep checks each value of
+/// its grid this way before starting hours of runs. Throws InputError like a run would.
+void check_run_spec(const RunSpec& spec);
+
 }  // namespace difflock::study
