@@ -1,7 +1,11 @@
 // libFuzzer target: configuration loading end to end.
 //
 // The input is a TOML document. Comment lines of the form "#set KEY=VALUE" are also
-// applied as `--set` overrides (so the corpus stays valid TOML and exercises both paths).
+// applied as `--set` overrides (so the corpus stays valid TOML and exercises both paths),
+// and comment lines "#map ROW" are written, without the prefix, as map.csv beside the
+// scenario file, so `[road] type = "map", map_file = "map.csv"` drives the friction map
+// reader (BOM, limits, mu range, the map_fnv1a content check) too. Every input first meets
+// the pre-parse limits of load_config_file (size, dotted-key depth, nesting, token length).
 // With the sim module the document is written to a file and loaded as a scenario file
 // (sim::load_scenario resolves `base`) and fully prepared (sim::prepare: every module's
 // from_config, the road, the controller's design); otherwise the [driveline] and [model]
@@ -38,24 +42,37 @@ namespace {
   std::abort();
 }
 
-std::vector<std::string> overrides_in(std::string_view text) {
+/// The lines of `text` that start with `prefix`, without it.
+std::vector<std::string> lines_with(std::string_view text, std::string_view prefix) {
   std::vector<std::string> out;
   std::size_t pos = 0;
   while (pos < text.size()) {
     std::size_t end = text.find('\n', pos);
     if (end == std::string_view::npos) end = text.size();
     const std::string_view line = text.substr(pos, end - pos);
-    if (line.starts_with("#set ")) out.emplace_back(line.substr(5));
+    if (line.starts_with(prefix)) out.emplace_back(line.substr(prefix.size()));
     pos = end + 1;
   }
   return out;
 }
 
+std::vector<std::string> overrides_in(std::string_view text) {
+  return lines_with(text, "#set ");
+}
+
 #ifdef DIFFLOCK_FUZZ_HAVE_SIM
+const std::filesystem::path& scratch_dir() {
+  static const std::filesystem::path p = [] {
+    auto d = std::filesystem::temp_directory_path() /
+             ("difflock-fuzz-config-" + std::to_string(getpid()));
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return p;
+}
+
 const std::filesystem::path& scratch_file() {
-  static const std::filesystem::path p =
-      std::filesystem::temp_directory_path() /
-      ("difflock-fuzz-config-" + std::to_string(getpid()) + ".toml");
+  static const std::filesystem::path p = scratch_dir() / "scenario.toml";
   return p;
 }
 
@@ -63,6 +80,11 @@ void check(std::string_view text) {
   {
     std::ofstream f(scratch_file(), std::ios::binary | std::ios::trunc);
     f.write(text.data(), static_cast<std::streamsize>(text.size()));
+  }
+  {
+    std::ofstream m(scratch_dir() / "map.csv", std::ios::binary | std::ios::trunc);
+    for (const std::string& row : lines_with(text, "#map "))
+      m << row << '\n';
   }
   difflock::ConfigDocument doc = difflock::sim::load_scenario(scratch_file().string());
   difflock::sim::apply_overrides(doc, overrides_in(text));

@@ -3,7 +3,9 @@
 // The input is the CSV text, written to a scratch file because the reader takes a path.
 // Findings: a crash or sanitizer report; any exception other than difflock::InputError;
 // an accepted map whose distances are not strictly increasing or whose friction at any
-// distance (inside, before, after the table, and between its rows) is not finite and >= 0.
+// distance (inside, before, after the table, and between its rows) is not finite and within
+// [0, 2] (the reader's range: peak friction of rubber on any road); a map hash that is not
+// 16 hex digits.
 #include <unistd.h>
 
 #include <cmath>
@@ -38,7 +40,7 @@ void check_map(const difflock::plant::FrictionMap& m) {
   }
   auto probe = [&](double d) {
     const double mu = m.mu_at(d);
-    if (!std::isfinite(mu) || mu < 0.0) finding("friction not finite and >= 0", d);
+    if (!std::isfinite(mu) || mu < 0.0 || mu > 2.0) finding("friction not finite in [0, 2]", d);
   };
   probe(m.d_m.front() - 1.0);
   probe(m.d_m.back() + 1.0);
@@ -59,7 +61,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   difflock::plant::FrictionMap left, right;
   try {
-    difflock::plant::load_friction_csv(scratch_file(), left, right);
+    const std::string hash = difflock::plant::load_friction_csv(scratch_file(), left, right);
+    if (hash.size() != 16 || hash.find_first_not_of("0123456789abcdef") != std::string::npos) {
+      finding("map hash is not 16 hex digits", 0.0);
+    }
   } catch (const difflock::InputError&) {
     return 0;
   } catch (const std::exception& e) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <string>
 
 #include "difflock/common/config.hpp"
@@ -127,4 +128,85 @@ TEST(Config, OverrideOfAnExistingKeyReportsTheSet) {
               road.string("left", "", {"ice", "wet"});
             }),
             "--set:1: key 'road.left': expected one of ice|wet, got 'slush'");
+}
+
+namespace {
+std::string dotted(std::size_t components) {
+  std::string k = "a";
+  for (std::size_t i = 1; i < components; ++i)
+    k += ".a";
+  return k;
+}
+std::string prescan_message(const std::string& text) {
+  return message_of([&] { difflock::prescan_toml(text, "p.toml"); });
+}
+}  // namespace
+
+// The pre-parse limits (issue 12): exactly at the limit is accepted, one beyond is not.
+TEST(ConfigPrescan, KeyComponentsNestingAndTokenLengthAtTheirLimits) {
+  EXPECT_EQ(prescan_message(dotted(difflock::kMaxKeyComponents) + " = 1\n"), "(no error)");
+  EXPECT_EQ(prescan_message(dotted(difflock::kMaxKeyComponents + 1) + " = 1\n"),
+            "p.toml:1: dotted key of more than 16 components");
+  const int n = difflock::kMaxNesting;
+  EXPECT_EQ(prescan_message("x = " + std::string(n, '[') + std::string(n, ']') + "\n"),
+            "(no error)");
+  EXPECT_EQ(prescan_message("x = " + std::string(n + 1, '[') + std::string(n + 1, ']') + "\n"),
+            "p.toml:1: nested deeper than 16 arrays or tables");
+  EXPECT_EQ(prescan_message(std::string(difflock::kMaxTokenLength, 'k') + " = 1\n"), "(no error)");
+  EXPECT_EQ(prescan_message(std::string(difflock::kMaxTokenLength + 1, 'k') + " = 1\n"),
+            "p.toml:1: key or value longer than 256 characters");
+  EXPECT_EQ(prescan_message(std::string(difflock::kMaxConfigBytes + 1, ' ')),
+            "p.toml: file is 1048577 bytes; a configuration is at most 1048576 bytes (1 MiB)");
+}
+
+// What is not a key does not count: dots and brackets in strings and comments, the decimal
+// points of a long array of floats, dates; lines are counted through multi-line strings.
+TEST(ConfigPrescan, StringsCommentsAndNumbersAreNotKeys) {
+  std::string floats = "x = [";
+  for (int i = 0; i < 200; ++i)
+    floats += "1.5, ";
+  floats += "2.5]\n";
+  const std::string ok = "name = \"" + dotted(100) + std::string(40, '[') + "\"\n" + "lit = '" +
+                         dotted(100) + "'\n" + "# " + dotted(100) + std::string(40, '{') + "\n" +
+                         floats + "t = 1979-05-27T07:32:00.999\n" + "m = \"\"\"\n" + dotted(50) +
+                         "\n\"\"\"\n" + "e = \"a\\\"[[[[[[[[[[[[[[[[[[[[\"\n";
+  EXPECT_EQ(prescan_message(ok), "(no error)");
+  EXPECT_NO_THROW(difflock::parse_config_string(ok, "p.toml"));
+  EXPECT_EQ(prescan_message("m = '''\n\n\n'''\n" + dotted(20) + " = 1\n"),
+            "p.toml:5: dotted key of more than 16 components");
+}
+
+TEST(ConfigPrescan, OverridesAreCheckedToo) {
+  ConfigDocument d = doc("[sim]\nh_s = 0.001\n");
+  EXPECT_EQ(message_of([&] { difflock::apply_override(d, "sim.x=" + std::string(40, '[')); }),
+            "--set: key 'sim.x': value: nested deeper than 16 arrays or tables");
+  EXPECT_NE(message_of([&] {
+              difflock::apply_override(d, dotted(20) + "=1");
+            }).find("dotted key of more than 16 components"),
+            std::string::npos);
+  EXPECT_EQ(message_of([&] { difflock::apply_override(d, "sim.a b=1"); }),
+            "--set: key 'sim.a b': expected a dotted key of letters, digits, '_' and '-', got "
+            "'sim.a b'");
+  // A table the override creates is located at --set, like the value.
+  difflock::apply_override(d, "nosuch.key=1");
+  ConfigTable root(d);
+  (void)root.table("sim");
+  EXPECT_EQ(message_of([&] { root.finish(); }),
+            "--set:1: key 'nosuch': unknown key (known keys here: sim)");
+}
+
+TEST(ConfigRanges, MessagesGiveTheRangeAndItsReasonInPlainNumbers) {
+  const auto d = doc("[road]\nmu = 5\nx = 1e-7\n");
+  ConfigTable road = ConfigTable(d).table("road");
+  EXPECT_EQ(message_of([&] { road.number("mu", 0.5, NumberRule::closed(0.0, 2.0, "rubber")); }),
+            "test.toml:2: key 'road.mu': expected a number in [0, 2] (rubber), got 5");
+  EXPECT_EQ(message_of([&] { road.number("x", 1.0, NumberRule::above(0.3, 100000.0)); }),
+            "test.toml:3: key 'road.x': expected a number in (0.3, 100000], got 1e-07");
+}
+
+// Messages are one line whatever a quoted key holds.
+TEST(ConfigRanges, ControlCharactersInKeysAreEscaped) {
+  const auto d = doc("[t]\n\"a\\nb\\u001b\" = 1\n");
+  ConfigTable t = ConfigTable(d).table("t");
+  EXPECT_EQ(message_of([&] { t.finish(); }), "test.toml:2: key 't.a\\x0ab\\x1b': unknown key");
 }
