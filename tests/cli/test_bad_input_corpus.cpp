@@ -348,6 +348,19 @@ std::vector<Case> corpus() {
        gravel("road.gravel_length_m=1 --set road.gravel_spacing_m=5"),
        "key 'road.gravel_length_m': must be at least gravel_spacing_m"},
 
+      {"duration_below_ts",
+       {},
+       set("sim.duration_s=0.001"),
+       "--set:1: key 'sim.duration_s': must be at least one ECU period"},
+      {"engine_cannot_hold",
+       {},
+       set("scenario.gear=12 --set road.grade_percent=30"),
+       "key 'scenario.entry_speed_kmh': in gear 12 the engine cannot hold"},
+      {"engine_cannot_hold_names_the_combination",
+       {},
+       set("scenario.gear=12 --set road.grade_percent=30"),
+       "(with scenario.gear = 12, road.grade_percent = 30, road.approach_surface = dry"},
+
       // 6. Empty scenarios.
       {"empty_file",
        {{"e.toml", ""}},

@@ -30,6 +30,10 @@ TruckParams truck_from_config(const ConfigTable& t) {
   const TruckParams d;
   TruckParams p;
   using R = NumberRule;
+  // Open-ended rules, kept for keys that only a later cross-key check bounds; every key
+  // below has a physical range instead.
+  [[maybe_unused]] const auto pos = NumberRule::positive();
+  [[maybe_unused]] const auto nonneg = NumberRule::non_negative();
   // Ranges: every value a road-legal rigid or heavy-haul truck can have, with margin (the
   // default truck is DESIGN.md 3.1). A value outside is a typo or a unit error.
   p.mass_kg = t.number("mass_kg", d.mass_kg,
@@ -47,6 +51,12 @@ TruckParams truck_from_config(const ConfigTable& t) {
       t.number("wheelbase_m", d.wheelbase_m, R::closed(2.0, 10.0, "rigid trucks: 2.5..7 m"));
   p.tandem_spacing_m = t.number("tandem_spacing_m", d.tandem_spacing_m,
                                 R::closed(0.0, 3.0, "bogie spreads 1.3..1.85 m"));
+  // Load transfer dz = m a h / L: a CG above the wheelbase would lift the steer axle at
+  // moderate decelerations, outside the model's contact assumptions.
+  if (!(p.cg_height_m < p.wheelbase_m)) t.fail("cg_height_m", "must be less than wheelbase_m");
+  if (!(p.tandem_spacing_m < p.wheelbase_m)) {
+    t.fail("tandem_spacing_m", "must be less than wheelbase_m");
+  }
   p.track_width_m =
       t.number("track_width_m", d.track_width_m, R::closed(1.2, 2.6, "EU width limit 2.55 m"));
   p.wheel_inertia_kgm2 =
@@ -129,12 +139,6 @@ TruckParams truck_from_config(const ConfigTable& t) {
                                   R::above(0.0, 5.0, "a regularization near standstill"));
   if (!(p.steer_axle_load_kg < p.mass_kg)) {
     t.fail("steer_axle_load_kg", "must be less than mass_kg");
-  }
-  // Load transfer dz = m a h / L: a CG above the wheelbase would lift the steer axle at
-  // moderate decelerations, outside the model's contact assumptions.
-  if (!(p.cg_height_m < p.wheelbase_m)) t.fail("cg_height_m", "must be less than wheelbase_m");
-  if (!(p.tandem_spacing_m < p.wheelbase_m)) {
-    t.fail("tandem_spacing_m", "must be less than wheelbase_m");
   }
   t.finish();
   return p;

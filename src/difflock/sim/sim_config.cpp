@@ -52,6 +52,10 @@ SimConfig sim_config_from(const ConfigTable& t) {
   }
   c.duration_s =
       t.number("duration_s", c.duration_s, R::above(0.0, 3600.0, "one hour of simulated time"));
+  if (c.duration_s < c.ecu_period_s) {
+    t.fail("duration_s",
+           "must be at least one ECU period (sim.ecu_period_s = " + text(c.ecu_period_s) + " s)");
+  }
   c.hold_after_lock_s = t.number("hold_after_lock_s", c.hold_after_lock_s,
                                  R::closed(0.0, 3600.0, "at most a run's duration"));
   c.end_on_lock = t.boolean("end_on_lock", c.end_on_lock);

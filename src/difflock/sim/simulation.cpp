@@ -120,13 +120,15 @@ int control_max_delay_ticks() {
 /// but not where it was written: find it in the document. Errors without a key come from
 /// the combination the scenario asks for (the engine cannot hold the entry speed in this
 /// gear, ...) and are placed at `fallback_key` of [scenario].
-[[noreturn]] void relocate(const InputError& e, const ConfigTable& root, const char* fallback_key) {
+[[noreturn]] void relocate(const InputError& e, const ConfigTable& root, const char* fallback_key,
+                           const std::string& context = {}) {
   const InputLocation& at = e.where();
   if (!at.file.empty()) throw e;
   std::string key = at.key.empty() ? std::string("scenario.") + fallback_key : at.key;
   const auto dot = key.find('.');
   if (dot == std::string::npos) throw e;
-  root.table(key.substr(0, dot)).fail(key.substr(dot + 1), e.problem());
+  root.table(key.substr(0, dot))
+      .fail(key.substr(dot + 1), e.problem() + (at.key.empty() ? context : std::string()));
 }
 
 /// The plant delays its actuators by whole plant steps (at most
@@ -241,7 +243,14 @@ PreparedScenario prepare(const ConfigDocument& doc) {
   try {
     (void)factory->create(prep.sim.h_s, prep.sim.lock_at_start);
   } catch (const InputError& e) {
-    relocate(e, root, "entry_speed_kmh");
+    // The combination is at fault, not the entry speed alone: say which values combine.
+    char context[200];
+    std::snprintf(context, sizeof context,
+                  " (with scenario.gear = %d, road.grade_percent = %g, road.approach_surface = "
+                  "%s, truck.mass_kg = %g)",
+                  prep.scenario.gear, road.grade_percent, road.approach_surface.c_str(),
+                  factory->setup().truck.mass_kg);
+    relocate(e, root, "entry_speed_kmh", context);
   }
   prep.plant = std::make_shared<FaultyPlantFactory>(factory, faults,
                                                     factory->setup().truck.brake_capacity_Nm);
