@@ -153,9 +153,17 @@ int run_model(const AnalyzeOptions& o) {
 }
 
 int run_coupling(const AnalyzeOptions& o) {
-  if (o.points < 2) throw InputError({"command line", 0, "--points"}, "needs at least 2 points");
-  if (!(o.k_min > 0.0 && o.k_max > o.k_min)) {
-    throw InputError({"command line", 0, "--k-min"}, "needs 0 < --k-min < --k-max");
+  // Every point is a row (and a model evaluation); a figure needs a few hundred.
+  constexpr int kMaxPoints = 100000;
+  if (o.points < 2 || o.points > kMaxPoints) {
+    throw InputError({"command line", 0, "--points"},
+                     "needs 2.." + std::to_string(kMaxPoints) + " points");
+  }
+  // k = J_e^eqv / J_w: 1e-9..1e9 spans every vehicle with decades to spare, and keeps the
+  // log grid's exponents finite.
+  if (!(o.k_min >= 1e-9 && o.k_max > o.k_min && o.k_max <= 1e9)) {
+    throw InputError({"command line", 0, "--k-min"},
+                     "needs 1e-9 <= --k-min < --k-max <= 1e9 (k = J_e^eqv / J_w)");
   }
   const dl::Topology topo = dl::builtin_layout("6x4");
   const dl::ModelParams p = resolve_params(o.sets);
