@@ -123,6 +123,22 @@ TEST(Runner, EndConditions) {
   }
 }
 
+// A non-finite plant state ends the run as a failure, also after every lock engaged (during
+// the hold): never reported as synchronized.
+TEST(Runner, NonFinitePlantIsAFailureEvenAfterTheLocks) {
+  for (const double at_s : {1.2, 2.5}) {  // before the locks (1.5 s), during the hold
+    ToyParams p;
+    p.non_finite_at_s = at_s;
+    ToyWorld world(p);
+    ScriptedEcu ecu(1.0);
+    const auto r = sim::run_closed_loop(config(), world, ecu);
+    EXPECT_EQ(r.metrics.end, sim::EndReason::plant_fault) << at_s;
+    EXPECT_FALSE(r.metrics.synchronized) << at_s;
+    EXPECT_EQ(sim::failure_reason(r.metrics), "plant:non_finite") << at_s;
+    EXPECT_NEAR(r.metrics.t_final_s, at_s, 1e-9) << at_s;
+  }
+}
+
 TEST(Runner, HandLocks) {
   {  // held requests open the window at t = 0 with no controller
     ToyWorld world(ToyParams{});

@@ -12,10 +12,11 @@ namespace difflock::sim::testing {
 struct ToyParams {
   double h_s = 1e-3;
   double v0_mps = 11.0;
-  double decel_mps2 = 0.0;      ///< constant deceleration
-  double road_length_m = 1e9;   ///< road_end past this x
-  double engage_after_s = 0.5;  ///< a held lock request engages after this long
-  double stall_at_s = -1.0;     ///< health becomes `stalled` at this time (< 0: never)
+  double decel_mps2 = 0.0;        ///< constant deceleration
+  double road_length_m = 1e9;     ///< road_end past this x
+  double engage_after_s = 0.5;    ///< a held lock request engages after this long
+  double stall_at_s = -1.0;       ///< health becomes `stalled` at this time (< 0: never)
+  double non_finite_at_s = -1.0;  ///< health becomes `non_finite` at this time (< 0: never)
   std::array<bool, kDiffs> locked_at_start{};
 };
 
@@ -40,6 +41,9 @@ class ToyWorld final : public PlantModel {
     tr_.T_b_Nm = cmd.brake_request_Nm;
     update();
     if (p_.stall_at_s >= 0.0 && tr_.t_s >= p_.stall_at_s - 1e-12) return PlantHealth::stalled;
+    if (p_.non_finite_at_s >= 0.0 && tr_.t_s >= p_.non_finite_at_s - 1e-12) {
+      return PlantHealth::non_finite;
+    }
     return PlantHealth::ok;
   }
   const PlantTruth& truth() const noexcept override { return tr_; }

@@ -240,7 +240,9 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
 
   result.plant_steps = k;
   m.t_final_s = plant.truth().t_s;
-  m.synchronized = !std::isnan(t_all_locked);
+  // A plant that went non-finite invalidates the run, even after every lock engaged: it is
+  // a numerical failure, never a synchronized result.
+  m.synchronized = !std::isnan(t_all_locked) && m.end != EndReason::plant_fault;
   window.write(m, m.synchronized);
   if (result.timing.ticks > 0) {
     result.timing.mean_s = tick_time_sum / static_cast<double>(result.timing.ticks);
