@@ -369,6 +369,11 @@ std::vector<Case> corpus() {
        set("scenario.gear=12 --set road.grade_percent=30"),
        "(with scenario.gear = 12, road.grade_percent = 30, road.approach_surface = dry"},
 
+      {"fault_after_the_end",
+       {},
+       set("faults.brake=stuck_full --set faults.brake_t_s=40"),
+       "--set:1: key 'faults.brake_t_s': the fault starts at 40 s, at or after the end of the run"},
+
       // 6. Empty scenarios.
       {"empty_file",
        {{"e.toml", ""}},

@@ -166,6 +166,26 @@ void check_dead_times(const ConfigTable& truck, const plant::TruckParams& t, con
   }
 }
 
+/// A fault injected after the run's end would silently never happen.
+void check_fault_times(const ConfigTable& t, const FaultConfig& f, const SimConfig& sim) {
+  const std::pair<const char*, double> set[] = {
+      {"wheel_speed_t_s", f.wheel_speed != WheelSpeedFault::none ? f.wheel_speed_t_s : 0.0},
+      {"speed_bias_t_s", f.speed_bias_mps != 0.0 ? f.speed_bias_t_s : 0.0},
+      {"brake_t_s", f.brake != BrakeFault::none ? f.brake_t_s : 0.0},
+      {"engine_t_s", f.engine != EngineFault::none ? f.engine_t_s : 0.0},
+  };
+  for (const auto& [key, t_s] : set) {
+    if (t_s >= sim.duration_s) {
+      char what[160];
+      std::snprintf(what, sizeof what,
+                    "the fault starts at %g s, at or after the end of the run (sim.duration_s = "
+                    "%g s): it would never happen",
+                    t_s, sim.duration_s);
+      t.fail(key, what);
+    }
+  }
+}
+
 }  // namespace
 
 ScenarioParams scenario_from_config(const ConfigTable& t) {
@@ -213,6 +233,7 @@ PreparedScenario prepare(const ConfigDocument& doc) {
                           "] of truck.gear_ratios, got " + std::to_string(prep.scenario.gear));
   }
   check_dead_times(root.table("truck"), setup.truck, prep.sim);
+  check_fault_times(root.table("faults"), faults, prep.sim);
   prep.controller = controller_factory(root, sim_table, prep.sim, setup, prep.scenario.gear);
   root.finish();
 
