@@ -151,7 +151,10 @@ void add_sweep(CLI::App& app, Action& action) {
                   "'thesis' (Table 4.2/4.3 grid of the controller), a built-in grid name, or a "
                   "grid TOML file")
       ->capture_default_str();
-  cmd->add_option("--set", o->sets, "configuration override for every run: KEY=VALUE (repeatable)");
+  cmd->add_option(
+      "--set", o->sets,
+      "configuration override for every run: KEY=VALUE (repeatable; wins over the grid's "
+      "[fixed], refused for a swept key)");
   cmd->add_option("--jobs,-j", o->jobs, "worker threads (default: all cores)");
   cmd->add_flag("--traces", o->traces,
                 "also write traces/NNN/{trace.csv,metrics.json,config.toml} per run");

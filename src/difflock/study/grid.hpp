@@ -22,6 +22,10 @@
 //   [fixed]                       # overrides applied to every tuning
 //   "lqr.q4" = 1e4                # (quoted or dotted keys both work)
 //
+// `difflock sweep --set K=V` is applied after the grid's overrides, so the user's value
+// wins over [fixed] (runs.csv records the value used); a --set of an [[axis]] key is
+// refused, naming the grid.
+//
 // Every problem is an InputError naming the file, line and key (the CLI exits with 2).
 
 #include <cstddef>
