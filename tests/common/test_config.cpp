@@ -174,6 +174,15 @@ TEST(ConfigPrescan, StringsCommentsAndNumbersAreNotKeys) {
   EXPECT_NO_THROW(difflock::parse_config_string(ok, "p.toml"));
   EXPECT_EQ(prescan_message("m = '''\n\n\n'''\n" + dotted(20) + " = 1\n"),
             "p.toml:5: dotted key of more than 16 components");
+  // Quotes right before a multi-line delimiter, a line-ending backslash and an unterminated
+  // string do not end the scan early.
+  EXPECT_EQ(prescan_message("m = \"\"\"a\"\"\"\"\"\n" + dotted(20) + " = 1\n"),
+            "p.toml:2: dotted key of more than 16 components");
+  EXPECT_EQ(prescan_message("m = \"\"\"a\\\nb\"\"\"\n" + dotted(20) + " = 1\n"),
+            "p.toml:3: dotted key of more than 16 components");
+  EXPECT_EQ(prescan_message("m = \"open\n" + dotted(20) + " = 1\n"),
+            "p.toml:2: dotted key of more than 16 components");
+  EXPECT_NO_THROW(difflock::parse_config_string("m = \"\"\"a\"\"\"\"\"\n", "p.toml"));
 }
 
 TEST(ConfigPrescan, OverridesAreCheckedToo) {

@@ -111,24 +111,25 @@ void prescan_toml(std::string_view text, const std::string& name) {
       const bool multi = i + 2 < n && text[i + 1] == c && text[i + 2] == c;
       const std::size_t open = multi ? 3 : 1;
       i += open;
-      bool closed = false;
       while (i < n) {
         if (text[i] == '\n') {
-          if (!multi) break;  // toml++ reports the unterminated string
+          if (!multi) break;  // unterminated: toml++ reports it; scanning goes on
           ++line;
         }
         if (c == '"' && text[i] == '\\') {
+          if (i + 1 < n && text[i + 1] == '\n') ++line;  // line-ending backslash
           i += 2;
           continue;
         }
         if (text[i] == c && (!multi || (i + 2 < n && text[i + 1] == c && text[i + 2] == c))) {
           i += open;
-          closed = true;
+          // A multi-line string may end in one or two quotes before its delimiter.
+          for (int extra = 0; multi && extra < 2 && i < n && text[i] == c; ++extra)
+            ++i;
           break;
         }
         ++i;
       }
-      if (!closed) return;  // let toml++ report the syntax error at its place
       bare_len = 0;
       continue;
     }
