@@ -131,6 +131,8 @@ constexpr double kMaxMapDistance_m = 1e9;
 /// A friction map of kMaxProfileSamples rows is some 30 MB of text.
 constexpr std::uintmax_t kMaxMapBytes = 64u << 20;
 
+namespace {
+
 std::string fnv1a_hex(std::string_view bytes) {
   // FNV-1a, 64 bit (offset basis and prime of the published FNV specification).
   std::uint64_t h = 14695981039346656037ULL;
@@ -161,6 +163,8 @@ std::string printable_excerpt(std::string_view text, std::size_t max_chars) {
   }
   return out;
 }
+
+}  // namespace
 
 std::string load_friction_csv(const std::filesystem::path& file, FrictionMap& left,
                               FrictionMap& right) {
