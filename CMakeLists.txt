@@ -51,6 +51,44 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
+# difflock::ecu, the run-time core: what runs on the ECU every tick (estimator update,
+# supervisor, LQR/MPC/SMC steps, box QP, actuator monitor, Ecu::tick). Its sources may
+# include only the standard library (no iostreams), Eigen and each other's headers; they
+# never throw and never allocate after construction, and the library links neither
+# toml++, LAPACK nor CLI11. The design side (config reading, CARE/LQR/Kalman gains,
+# discretization, validation that throws) is in the *_design.cpp files and the rest of
+# difflock::estimation / difflock::control, which link difflock::ecu. tests/ecu checks the
+# rules (include graph, -fno-exceptions compile, the archive's undefined symbols).
+set(DIFFLOCK_ECU_SOURCES
+  src/difflock/estimation/tire_force_kf.cpp
+  src/difflock/control/tuning_types.cpp
+  src/difflock/control/supervisor.cpp
+  src/difflock/control/controller.cpp
+  src/difflock/control/lqr.cpp
+  src/difflock/control/mpc.cpp
+  src/difflock/control/smc.cpp
+  src/difflock/control/actuator_monitor.cpp
+  src/difflock/control/ecu.cpp)
+# The only project headers the core sources may reach (checked by tests/ecu).
+set(DIFFLOCK_ECU_HEADERS
+  src/difflock/common/invariant.hpp
+  src/difflock/linalg/box_qp.hpp
+  src/difflock/estimation/model.hpp
+  src/difflock/estimation/tire_force_kf.hpp
+  src/difflock/control/ecu_io.hpp
+  src/difflock/control/tuning_types.hpp
+  src/difflock/control/actuator_monitor.hpp
+  src/difflock/control/supervisor.hpp
+  src/difflock/control/controller.hpp
+  src/difflock/control/feedforward.hpp
+  src/difflock/control/lqr.hpp
+  src/difflock/control/mpc.hpp
+  src/difflock/control/smc.hpp
+  src/difflock/control/ecu.hpp)
+list(TRANSFORM DIFFLOCK_ECU_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+list(TRANSFORM DIFFLOCK_ECU_HEADERS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+difflock_add_module(NAME ecu NO_HEADERS SOURCES ${DIFFLOCK_ECU_SOURCES})
+
 # One static library per module, in dependency order (DESIGN.md section 1). The link
 # graph enforces the rules: control/ and estimation/ never see plant/, plant/ never sees
 # control/; only sim/ composes both.

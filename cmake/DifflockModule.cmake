@@ -46,12 +46,12 @@ function(difflock_use_test_pch target)
   endforeach()
 endfunction()
 
-# difflock_add_module(NAME <name> SOURCES <cpp...> [DEPS <targets...>])
+# difflock_add_module(NAME <name> SOURCES <cpp...> [DEPS <targets...>] [NO_HEADERS])
 # Creates the static library difflock_<name> (alias difflock::<name>) with the project's
 # src/ folder as include root, so headers read as "difflock/<name>/x.hpp". Headers live
 # beside the sources and are installed under include/difflock/<name>/.
 function(difflock_add_module)
-  cmake_parse_arguments(M "" "NAME" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(M "NO_HEADERS" "NAME" "SOURCES;DEPS" ${ARGN})
   set(target difflock_${M_NAME})
   add_library(${target} STATIC ${M_SOURCES})
   add_library(difflock::${M_NAME} ALIAS ${target})
@@ -73,9 +73,11 @@ function(difflock_add_module)
   install(TARGETS ${target} EXPORT difflockTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
-          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/difflock/${M_NAME}
-          FILES_MATCHING PATTERN "*.hpp")
+  if(NOT M_NO_HEADERS)  # NO_HEADERS: a target whose headers other modules install
+    install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
+            DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/difflock/${M_NAME}
+            FILES_MATCHING PATTERN "*.hpp")
+  endif()
   set_property(GLOBAL APPEND PROPERTY DIFFLOCK_MODULES ${target})
 endfunction()
 

@@ -24,7 +24,7 @@
 #include "difflock/common/config.hpp"
 #include "difflock/control/ecu.hpp"
 #include "difflock/control/tuning.hpp"
-#include "difflock/estimation/tire_force_kf.hpp"
+#include "difflock/estimation/estimator_tuning.hpp"
 
 namespace {
 

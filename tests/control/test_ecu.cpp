@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "difflock/common/error.hpp"
 #include "difflock/control/diagnostics.hpp"
 #include "difflock/control/ecu.hpp"
 #include "difflock/test/alloc_counter.hpp"

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "difflock/control/supervisor.hpp"
+#include "difflock/control/tuning.hpp"
 
 namespace dc = difflock::control;
 

@@ -5,7 +5,7 @@
 
 #include "difflock/common/config.hpp"
 #include "difflock/control/tuning.hpp"
-#include "difflock/estimation/tire_force_kf.hpp"
+#include "difflock/estimation/estimator_tuning.hpp"
 
 using namespace difflock;
 using namespace difflock::control;

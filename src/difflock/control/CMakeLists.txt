@@ -1,6 +1,7 @@
-# control: supervisor, references, LQR/MPC/SMC and the ECU object. Never links plant/ or
+# control: the design side of the supervisor, LQR/MPC/SMC and the ECU object (their run-time
+# steps are in difflock::ecu, see the top-level CMakeLists.txt). Never links plant/ or
 # sim/ (DESIGN.md section 1): the boundary is ecu_io.hpp.
 difflock_add_module(NAME control
-  SOURCES tuning.cpp supervisor.cpp controller.cpp lqr.cpp mpc.cpp smc.cpp ecu.cpp
-  actuator_monitor.cpp
-  DEPS difflock::common difflock::linalg difflock::estimation)
+  SOURCES tuning.cpp supervisor_design.cpp controller_design.cpp lqr_design.cpp mpc_design.cpp
+          smc_design.cpp ecu_design.cpp actuator_monitor_design.cpp
+  DEPS difflock::ecu difflock::common difflock::linalg difflock::estimation)

@@ -21,7 +21,7 @@
 
 #include "difflock/common/invariant.hpp"
 #include "difflock/control/ecu_io.hpp"
-#include "difflock/control/tuning.hpp"
+#include "difflock/control/tuning_types.hpp"
 #include "difflock/estimation/model.hpp"
 #include "difflock/linalg/box_qp.hpp"
 

@@ -1,6 +1,10 @@
 #pragma once
 // The ECU: tire-force estimator + lock supervisor + synchronization controller behind the
 // plain boundary of ecu_io.hpp. This is what the simulator (or an ECU) runs every Ts.
+// Ecu::tick and the steps it calls form difflock::ecu (the run-time core: no toml++, LAPACK
+// or exceptions); the constructor and make_ecu are design time (ecu_design.cpp, in
+// difflock::control). The config readers below are in control/tuning.hpp and
+// estimation/estimator_tuning.hpp.
 //
 //   difflock::control::EcuDesign design;
 //   design.vehicle = {...};            // m, r, J_e at the transmission output in the
@@ -33,7 +37,7 @@
 #include "difflock/control/controller.hpp"
 #include "difflock/control/ecu_io.hpp"
 #include "difflock/control/supervisor.hpp"
-#include "difflock/control/tuning.hpp"
+#include "difflock/control/tuning_types.hpp"
 #include "difflock/estimation/model.hpp"
 #include "difflock/estimation/tire_force_kf.hpp"
 

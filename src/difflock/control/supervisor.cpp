@@ -1,8 +1,8 @@
+// Run time of the supervisor (part of difflock::ecu): the phase state machine, noexcept.
 #include "difflock/control/supervisor.hpp"
 
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 
 #include "difflock/common/invariant.hpp"
 
@@ -38,17 +38,6 @@ double sign_of(double x) noexcept {
 }
 
 }  // namespace
-
-Supervisor::Supervisor(const SupervisorConfig& config, double wheel_radius_m)
-    : cfg_(config), r_m_(wheel_radius_m) {
-  ControlConfig c;
-  c.supervisor = config;
-  validate(c);
-  if (!(std::isfinite(wheel_radius_m) && wheel_radius_m > 0.0)) {
-    throw std::invalid_argument("supervisor: wheel radius must be finite and > 0");
-  }
-  reset();
-}
 
 void Supervisor::reset() noexcept {
   phase_ = Phase::inactive;

@@ -36,7 +36,7 @@
 #include <array>
 
 #include "difflock/control/ecu_io.hpp"
-#include "difflock/control/tuning.hpp"
+#include "difflock/control/tuning_types.hpp"
 
 namespace difflock::control {
 

@@ -74,38 +74,6 @@ toml::array to_toml_array(const std::array<double, N>& a) {
 
 }  // namespace
 
-std::string_view to_string(ControllerKind k) noexcept {
-  switch (k) {
-    case ControllerKind::none:
-      return "none";
-    case ControllerKind::lqr:
-      return "lqr";
-    case ControllerKind::mpc:
-      return "mpc";
-    case ControllerKind::smc:
-      return "smc";
-  }
-  return "none";
-}
-
-std::string_view to_string(EngineMode m) noexcept {
-  switch (m) {
-    case EngineMode::zero:
-      return "zero";
-    case EngineMode::driver_hold:
-      return "driver_hold";
-    case EngineMode::free:
-      return "free";
-    case EngineMode::limit_only:
-      return "limit_only";
-  }
-  return "free";
-}
-
-std::string_view to_string(RefSidePolicy p) noexcept {
-  return p == RefSidePolicy::keep_sign ? "keep_sign" : "yaw_cancel";
-}
-
 ControllerKind parse_controller_kind(std::string_view name, const InputLocation& where) {
   const std::vector<std::string> names{"none", "lqr", "mpc", "smc"};
   for (std::size_t i = 0; i < names.size(); ++i) {

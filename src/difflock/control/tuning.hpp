@@ -1,131 +1,16 @@
 #pragma once
-// Tunings and settings of the controller core, read from the configuration tables
-// [supervisor], [lqr], [mpc], [smc], [engine], [monitor] and the controller name (design time; bad
-// values throw difflock::InputError with file, line and key).
-//
-// Units: wheel speeds rad/s, torques N m (transmission output for the engine).
-//
-// Weight scaling for this truck (the thesis scaled its grids for confidentiality, §5).
-// All weights are relative to R = I on torques in N m and wheel speeds in rad/s. What a
-// weight does is set by the model gains b = 1/J_w = 0.02 (rad/s²)/(N m) on a difference and
-// the ECU period Ts = 10 ms:
-//  - LQR: the feedback bandwidth on a difference is about ‖b‖·√q = 0.028·√q rad/s
-//    (‖b‖² = 2/J_w², two opposed brakes). The thesis grid 10⁴..10⁸ gives 2.8..280 rad/s,
-//    far beyond what 10 ms sampling plus ~50 ms of brake dead time and lag allow. The grid
-//    and the fixed integral weights are therefore scaled by 10⁻² (10²..10⁶, q4 = 10²,
-//    q5 = 10⁵, q6 = 10²): mid-grid q = 10⁴ is ~3 rad/s with a well damped integral pair.
-//  - MPC (one step, discrete): R weighs the absolute torque, so holding a torque u_hold
-//    against the tire forces costs a standing error e ≈ −u_hold/(q·Ts·b) (e.g. 2 kN m of
-//    brake on a difference: 10 rad/s at q = 10⁶, 0.1 rad/s at 10⁸); the per-step
-//    contraction of an error is Ts²q‖b‖²/(1 + Ts²q‖b‖²), near dead-beat from q ≈ 10⁸ on.
-//    The thesis grid 10⁴..10⁸ therefore leaves this truck with offsets of many rad/s (the
-//    truck stalls at mid-grid in a development check); the grid is scaled by 10³
-//    (10⁷..10¹¹), mid-grid q = 10⁹.
-//  - SMC: inside the boundary layer the reaching law (3.75) is a proportional law with
-//    bandwidth k/φ. With the thesis's φ = 0.25 rad/s the k grid 5..50 rad/s² would mean
-//    20..200 rad/s (unstable at Ts = 10 ms with the brake lag); φ is rescaled to 2.5 rad/s
-//    so the same k grid gives 2..20 rad/s in the layer and k rad/s² reaching outside it.
-//    Q_SMC = diag(1, 10³, 1) as in Table 4.3. effort_eps (DESIGN.md §2) makes the QP
-//    strictly convex: cost ε‖u‖² in (rad/s²)²/(N m)² against the residual; 10⁻⁹ means
-//    1 kN m of torque costs as much as a 0.03 rad/s² residual on a unit-weight surface.
+// Design time: reading, writing and validating the tunings of tuning_types.hpp from the
+// configuration tables [supervisor], [lqr], [mpc], [smc], [engine], [monitor] and the
+// controller name (bad values throw difflock::InputError with file, line and key).
 
-#include <array>
-#include <cstdint>
-#include <string>
 #include <string_view>
 
 #include "difflock/common/config.hpp"
-#include "difflock/control/actuator_monitor.hpp"
+#include "difflock/control/tuning_types.hpp"
 
 namespace difflock::control {
 
-enum class ControllerKind : std::uint8_t { none, lqr, mpc, smc };
-/// Engine-torque modes (thesis §5.7, DESIGN.md §4).
-enum class EngineMode : std::uint8_t {
-  zero,         ///< u_e = 0 (pedal released)
-  driver_hold,  ///< u_e held at the driver's request just before activation (known, fixed)
-  free,         ///< 0 ≤ u_e ≤ engine maximum (the thesis's default)
-  limit_only,   ///< 0 ≤ u_e ≤ the driver's current request (the thesis's conclusion)
-};
-/// Which side of the engagement window the difference references take (§3.1.4).
-enum class RefSidePolicy : std::uint8_t {
-  keep_sign,   ///< each difference keeps the sign it had at activation
-  yaw_cancel,  ///< opposite IW signs (the larger IW difference keeps its sign)
-};
-
-std::string_view to_string(ControllerKind k) noexcept;
-std::string_view to_string(EngineMode m) noexcept;
-std::string_view to_string(RefSidePolicy p) noexcept;
-/// "none" | "lqr" | "mpc" | "smc"; throws InputError at `where` otherwise.
 ControllerKind parse_controller_kind(std::string_view name, const InputLocation& where = {});
-
-struct SupervisorConfig {
-  double omega_controller_radps = 3.0;  ///< activation threshold on any difference
-  double omega_lb_radps = 0.2;          ///< engagement window lower bound
-  double omega_ub_radps = 1.5;          ///< engagement window upper bound
-  double omega_ref_radps = 0.85;        ///< |difference reference|, lb < ref < ub
-  double kappa_ref = 0.2;               ///< slip reference of the average speed (3.1)
-  double timeout_s = 15.0;              ///< abort when not all locked after this
-  RefSidePolicy policy = RefSidePolicy::keep_sign;
-  double max_wheel_speed_radps = 250.0;  ///< plausibility bound (|ω| above = fault)
-  double max_speed_mps = 60.0;           ///< plausibility bound on the speed signal
-  // Plausibility between signals (issue 7 item 2), each held for plausibility_time_s
-  // before it aborts, so one noisy sample never does:
-  //  - a driven wheel slower than half the vehicle speed minus the margin (ω r < v/2 − m):
-  //    a dropped-out sensor (the controller never brakes a wheel towards standstill);
-  //  - the vehicle speed above every driven wheel plus the margin (v > max ω r + m): the
-  //    driven wheels cannot all be slower than the truck while it is driven (speed bias).
-  double plausibility_time_s = 1.0;
-  double plausibility_margin_mps = 0.5;
-  /// A wheel-speed reading bitwise unchanged this long while the other wheels' mean moved
-  /// by more than 1 rad/s is stuck.
-  double wheel_stuck_time_s = 0.5;
-  /// A lock request held this long without the switch reporting, or a differential whose
-  /// estimated difference stays below ω_lb (the wheels turn together) this long without
-  /// the switch reporting after its lock could have engaged: the lock switch is faulty.
-  double lock_switch_timeout_s = 4.0;
-  /// The dog clutch engages only after its request was held this long (the clutch's
-  /// t_engage; the simulator sets [clutch]'s unless given). Turning together counts as a
-  /// silent lock only after a request was held that long: before, the lock cannot have
-  /// engaged, and an open differential whose wheels roll together is no fault.
-  double lock_engage_time_s = 0.2;
-};
-
-struct LqrTuning {
-  /// q1 avg, q2 primary difference, q3 secondary differences; q4..q6 their integrals.
-  std::array<double, 6> q{1e4, 1e4, 1e4, 1e2, 1e5, 1e2};
-  std::array<double, 5> r{1.0, 1.0, 1.0, 1.0, 1.0};  ///< u_e, u_b1..u_b4
-  double integral_limit_rads = 2.0;  ///< anti-windup clamp on each integral state, rad
-};
-
-struct MpcTuning {
-  std::array<double, 3> q{1e9, 1e9, 1e9};  ///< q1 avg, q2 primary, q3 secondary
-  std::array<double, 5> r{1.0, 1.0, 1.0, 1.0, 1.0};
-};
-
-struct SmcTuning {
-  std::array<double, 3> k{27.5, 27.5, 27.5};  ///< reaching gains, rad/s²
-  std::array<double, 3> q{1.0, 1e3, 1.0};     ///< Q_SMC
-  double phi_radps = 2.5;                     ///< boundary layer
-  double effort_eps = 1e-9;                   ///< ε of ε‖u‖²
-};
-
-struct EngineConfig {
-  EngineMode mode = EngineMode::free;
-};
-
-/// Everything of the controller core that a config file tunes.
-struct ControlConfig {
-  ControllerKind controller = ControllerKind::smc;
-  SupervisorConfig supervisor;
-  LqrTuning lqr;
-  MpcTuning mpc;
-  SmcTuning smc;
-  EngineConfig engine;
-  /// Actuator-monitor thresholds from [monitor]. Its nominal actuator response (dead times,
-  /// lags) is not a tuning: the integrator sets it from what the ECU knows of its actuators.
-  ActuatorMonitorConfig monitor;
-};
 
 /// Each reads one table, checks ranges (negative, NaN, wrong array size, unknown
 /// key/choice -> InputError with file/line/key) and calls finish() on it.

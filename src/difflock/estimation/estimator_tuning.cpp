@@ -1,7 +1,7 @@
 // [estimator] table of the tire-force estimator (Table 4.1 defaults).
 #include <vector>
 
-#include "difflock/estimation/tire_force_kf.hpp"
+#include "difflock/estimation/estimator_tuning.hpp"
 
 namespace difflock::estimation {
 

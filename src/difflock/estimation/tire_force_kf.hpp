@@ -51,7 +51,6 @@
 #include <array>
 #include <cstdint>
 
-#include "difflock/common/config.hpp"
 #include "difflock/estimation/model.hpp"
 
 namespace difflock::estimation {
@@ -88,12 +87,6 @@ struct EstimatorTuning {
   std::array<double, 4> r_wheel{0.1, 0.1, 0.1, 0.1};  ///< wheels 1..4
   double r_speed = 1e-3;
 };
-
-/// Reads the [estimator] table (keys q_omega[4], q_speed, q_force[4], r_wheel[4], r_speed;
-/// Q entries ≥ 0, R entries > 0). Calls finish(). Throws InputError with file/line/key.
-EstimatorTuning from_config(const ConfigTable& estimator_table);
-/// Writes every key of the [estimator] table.
-void to_config(const EstimatorTuning& tuning, toml::table& estimator_table);
 
 enum class EstimatorStatus : std::uint8_t {
   ok,           ///< updated with the new measurement

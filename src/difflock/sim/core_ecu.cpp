@@ -1,7 +1,7 @@
 #include "difflock/sim/core_ecu.hpp"
 
 #include "difflock/control/tuning.hpp"
-#include "difflock/estimation/tire_force_kf.hpp"
+#include "difflock/estimation/estimator_tuning.hpp"
 
 namespace difflock::sim {
 

@@ -16,7 +16,7 @@
 
 #if defined(DIFFLOCK_SIM_WITH_CONTROL)
 #include "difflock/control/tuning.hpp"
-#include "difflock/estimation/tire_force_kf.hpp"
+#include "difflock/estimation/estimator_tuning.hpp"
 #include "difflock/sim/core_ecu.hpp"
 #endif
 

@@ -1,0 +1,92 @@
+// Design time of the actuator monitor: validates its configuration against the model and
+// converts durations to ticks. May throw; the run-time update is in actuator_monitor.cpp.
+#include "difflock/control/actuator_monitor.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace difflock::control {
+
+namespace {
+
+/// Relative size below which a model coefficient counts as rounding (the derived model's
+/// zeros come out at 1e-16 relative).
+constexpr double kCouplingTol = 1e-9;
+
+/// Ticks of a duration, rounded to the nearest tick.
+int ticks_of(double t_s, double Ts_s) {
+  return static_cast<int>(std::lround(t_s / Ts_s));
+}
+
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("actuator monitor: ") + what);
+}
+
+}  // namespace
+
+int ActuatorMonitor::brake_window_ticks(double window_s, double Ts_s) noexcept {
+  return ticks_of(window_s, Ts_s);
+}
+
+ActuatorMonitor::ActuatorMonitor(const ActuatorMonitorConfig& config,
+                                 const estimation::TransformedModel& open,
+                                 const estimation::TransformedModel& locked,
+                                 const estimation::VehicleParams& vehicle, double Ts_s)
+    : cfg_(config), mass_kg_(vehicle.mass_kg), gravity_(vehicle.gravity_mps2), Ts_(Ts_s) {
+  require(std::isfinite(Ts_s) && Ts_s > 0.0, "Ts must be > 0");
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  const auto non_negative = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  require(non_negative(cfg_.engine_dead_time_s) && non_negative(cfg_.brake_dead_time_s),
+          "dead times must be >= 0");
+  require(non_negative(cfg_.engine_lag_s) && non_negative(cfg_.brake_lag_s), "lags must be >= 0");
+  require(positive(cfg_.engine_abs_tol_Nm) && non_negative(cfg_.engine_rel_tol) &&
+              positive(cfg_.engine_persist_s),
+          "engine tolerances and persistence must be > 0");
+  require(positive(cfg_.brake_extra_Nm) && positive(cfg_.brake_missing_Nm) &&
+              positive(cfg_.brake_persist_s) && non_negative(cfg_.brake_active_Nm) &&
+              positive(cfg_.baseline_tau_s) && non_negative(cfg_.baseline_max_Nm) &&
+              non_negative(cfg_.standstill_radps) && positive(cfg_.max_wheel_step_radps) &&
+              positive(cfg_.max_speed_step_mps),
+          "brake thresholds and persistence must be > 0");
+  delay_e_ = ticks_of(cfg_.engine_dead_time_s, Ts_s);
+  delay_b_ = ticks_of(cfg_.brake_dead_time_s, Ts_s);
+  require(delay_e_ <= kMaxDelay && delay_b_ <= kMaxDelay, "dead time too long");
+  window_ = brake_window_ticks(cfg_.brake_window_s, Ts_s);
+  require(window_ >= kMinWindow && window_ <= kMaxWindow,
+          ("brake window must be " + std::to_string(kMinWindow) + ".." +
+           std::to_string(kMaxWindow) + " ticks")
+              .c_str());
+  persist_e_ = std::max(1, ticks_of(cfg_.engine_persist_s, Ts_s));
+  persist_b_ = std::max(1, ticks_of(cfg_.brake_persist_s, Ts_s));
+  alpha_e_ = cfg_.engine_lag_s > 0.0 ? 1.0 - std::exp(-Ts_s / cfg_.engine_lag_s) : 1.0;
+  alpha_b_ = cfg_.brake_lag_s > 0.0 ? 1.0 - std::exp(-Ts_s / cfg_.brake_lag_s) : 1.0;
+  require(positive(mass_kg_) && positive(gravity_), "mass and gravity must be > 0");
+
+  const auto row_of = [](const estimation::TransformedModel& m) {
+    require(m.B_t.rows() >= 1 && m.B_t.cols() == estimation::kInputs && m.T.cols() == 4 &&
+                m.G_t.rows() >= 1 && m.G_t.cols() >= 1,
+            "model shapes");
+    Row r;
+    r.b_engine = m.B_t(0, 0);
+    r.b_brake = m.B_t(0, 1);
+    for (int i = 2; i < estimation::kInputs; ++i) {
+      require(std::abs(m.B_t(0, i) - r.b_brake) <= kCouplingTol * std::abs(r.b_brake),
+              "the average row must weigh every brake alike");
+    }
+    require(r.b_brake < 0.0, "brakes must slow the average wheel speed");
+    r.g_avg = m.G_t(0, 0);
+    for (int j = 1; j < m.G_t.cols(); ++j) {
+      require(std::abs(m.G_t(0, j)) <= kCouplingTol * std::abs(r.g_avg),
+              "the average row must see only F_avg");
+    }
+    r.t_avg = m.T.row(0).transpose();
+    return r;
+  };
+  open_ = row_of(open);
+  locked_ = row_of(locked);
+  reset();
+}
+
+}  // namespace difflock::control

@@ -1,0 +1,38 @@
+// Names of the tuning enums (part of difflock::ecu: no allocation, noexcept).
+#include "difflock/control/tuning_types.hpp"
+
+namespace difflock::control {
+
+std::string_view to_string(ControllerKind k) noexcept {
+  switch (k) {
+    case ControllerKind::none:
+      return "none";
+    case ControllerKind::lqr:
+      return "lqr";
+    case ControllerKind::mpc:
+      return "mpc";
+    case ControllerKind::smc:
+      return "smc";
+  }
+  return "none";
+}
+
+std::string_view to_string(EngineMode m) noexcept {
+  switch (m) {
+    case EngineMode::zero:
+      return "zero";
+    case EngineMode::driver_hold:
+      return "driver_hold";
+    case EngineMode::free:
+      return "free";
+    case EngineMode::limit_only:
+      return "limit_only";
+  }
+  return "free";
+}
+
+std::string_view to_string(RefSidePolicy p) noexcept {
+  return p == RefSidePolicy::keep_sign ? "keep_sign" : "yaw_cancel";
+}
+
+}  // namespace difflock::control
