@@ -1,6 +1,7 @@
 # The rules of difflock::ecu, the run-time core (top-level CMakeLists.txt): its sources
 # compile with -fno-exceptions and reach neither toml++, CLI11, LAPACK nor iostreams; its
-# archive needs no throw, no allocation and nothing from the design side.
+# archive needs no throw, no allocation and nothing from the design side; the target links
+# only Eigen.
 find_program(DIFFLOCK_ECU_CHECK_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DIFFLOCK_ECU_CHECK_PYTHON)
   find_program(DIFFLOCK_ECU_CHECK_PYTHON NAMES python3 REQUIRED)
@@ -19,6 +20,7 @@ add_test(NAME ecu_core_includes_and_nothrow
           --sources ${DIFFLOCK_ECU_SOURCES} -- ${_flags})
 add_test(NAME ecu_core_archive_symbols
   COMMAND ${DIFFLOCK_ECU_CHECK_PYTHON} ${_check} symbols --nm ${CMAKE_NM}
-          --archive $<TARGET_FILE:difflock_ecu>)
+          --archive $<TARGET_FILE:difflock_ecu>
+          "--link-libraries=$<TARGET_PROPERTY:difflock_ecu,LINK_LIBRARIES>")
 set_tests_properties(ecu_core_includes_and_nothrow ecu_core_archive_symbols
                      PROPERTIES LABELS "ecu")

@@ -8,8 +8,9 @@
       reach toml++, CLI11, LAPACK/BLAS or <iostream>/<fstream>. Every project file in the
       trace must be a core header (--allowed), and the core's own #include lines may name
       only standard headers other than iostreams, Eigen and core headers.
-  check_ecu_core.py symbols --nm NM --archive LIB
-      The archive's undefined symbols: no exception throwing (__cxa_throw and friends), no
+  check_ecu_core.py symbols --nm NM --archive LIB [--link-libraries LIST]
+      The target links no LAPACK/BLAS, toml++, CLI11 or other difflock module, and the
+      archive's undefined symbols: no exception throwing (__cxa_throw and friends), no
       allocation (operator new / malloc), no toml::, CLI::, LAPACK (Fortran `d...._`
       names) or iostreams, and no difflock:: symbol from outside the core.
 
@@ -111,6 +112,9 @@ def check_symbols(args):
         if not m:
             continue
         names.add(m.group(1))
+    for lib in filter(None, args.link_libraries.split(";")):
+        if re.search(r"lapack|blas|toml|CLI11|difflock(_|::)(?!ecu\b)", lib, re.I):
+            problems.append(f"{os.path.basename(args.archive)} links {lib}")
     for name in sorted(names):
         for pattern, what in FORBIDDEN_SYMBOLS:
             if pattern.search(name):
@@ -129,6 +133,8 @@ def main():
     sym = sub.add_parser("symbols")
     sym.add_argument("--nm", required=True)
     sym.add_argument("--archive", required=True)
+    sym.add_argument("--link-libraries", default="",
+                     help="the target's LINK_LIBRARIES (a CMake list), checked as well")
     argv = sys.argv[1:]
     extra = []
     if "--" in argv:
