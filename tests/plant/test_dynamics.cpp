@@ -20,14 +20,16 @@ double drift(const Plant& p) {
 }
 
 // Energy bookkeeping done by the test from the plant's outputs: the work of the applied
-// engine torque, brake torques and tire forces over each step, with the step's mean speeds.
+// engine torque (at the crank), brake torques and tire forces over each step, with the
+// step's mean speeds, and the clutch's slip loss.
 struct ExternalWork {
   double total = 0.0;
   Eigen::VectorXd w_old;
-  double v_old = 0.0;
+  double v_old = 0.0, wc_old = 0.0;
   std::array<double, kMaxWheels> F_old{};
   void before(const Plant& p) {
     w_old = p.shaft_speeds_radps();
+    wc_old = p.crank_speed_at_output_radps();
     v_old = p.outputs().v_mps;
     F_old = p.outputs().F_N;
   }
@@ -35,12 +37,16 @@ struct ExternalWork {
     const auto& y = p.outputs();
     const auto& w = p.shaft_speeds_radps();
     const double h = p.h_s(), r = p.truck().wheel_radius_m;
-    total += h * y.T_engine_Nm * 0.5 * (w_old[0] + w[0]);
+    const double wc = p.crank_speed_at_output_radps();
+    total += h * y.T_engine_Nm * 0.5 * (wc_old + wc);
+    if (!y.clutch_engaged) total -= h * y.T_clutch_Nm * 0.5 * ((wc_old + wc) - (w_old[0] + w[0]));
     for (int i = 0; i < y.n_wheels; ++i) {
       const auto k = static_cast<std::size_t>(i);
       const int s = p.layout().wheel_shaft[k];
       const double wm = 0.5 * (w_old[s] + w[s]);
-      total += -h * y.T_brake_Nm[k] * (w_old[s] >= 0 ? 1.0 : -1.0) * wm;
+      total += h * y.T_brake_signed_Nm[k] * wm;
+      // A brake opposes the rotation (or holds the wheel at rest): it never does work.
+      EXPECT_LE(y.T_brake_signed_Nm[k] * wm, 1e-9 * y.T_brake_Nm[k]);
       total += h * F_old[k] * (-r * wm + 0.5 * (v_old + y.v_mps));
     }
   }
@@ -71,7 +77,8 @@ TEST(PowerBalance, KineticEnergyChangeEqualsWorkWithoutResistances) {
     }
     const auto& y = p.outputs();
     const double dE = y.kinetic_energy_J - e0;
-    const double internal = y.work_engine_J + y.work_brake_J + y.work_tire_J + y.work_resistance_J;
+    const double internal =
+        y.work_engine_J + y.work_brake_J + y.work_tire_J + y.work_resistance_J + y.work_clutch_J;
     const double scale = std::fabs(y.work_engine_J);
     EXPECT_GT(std::fabs(dE), 1e5) << road;  // a real change was tested
     EXPECT_EQ(y.work_resistance_J, 0.0);
@@ -191,8 +198,8 @@ TEST(Layouts, AllBuiltInLayoutsRunAndBalanceEnergy) {
     ASSERT_TRUE(std::isfinite(y.v_mps)) << layout;
     EXPECT_GT(y.v_mps, 0.5) << layout;
     const double dE = y.kinetic_energy_J - e0;
-    const double W =
-        y.work_engine_J + y.work_brake_J + y.work_tire_J + y.work_resistance_J - y.shock_energy_J;
+    const double W = y.work_engine_J + y.work_brake_J + y.work_tire_J + y.work_resistance_J +
+                     y.work_clutch_J - y.shock_energy_J;
     EXPECT_LT(std::fabs(dE - W) / std::fabs(y.work_engine_J), 1e-6) << layout;
     EXPECT_LE(drift(p), 1e-9) << layout;
     // Locking everything by hand works in every layout.
@@ -211,9 +218,9 @@ TEST(Layouts, AllBuiltInLayoutsRunAndBalanceEnergy) {
 
 TEST(Brakes, NeverReverseAWheel) {
   // Full brakes on every wheel from 8 m/s, no engine, level road: the brakes pull the
-  // wheels down to (regularized) standstill, never through it, while the truck rolls on;
-  // the tires then stop the truck. Checked until the truck is below v_min, where the
-  // regularization takes over (see the limitation in plant.cpp).
+  // wheels down to standstill (stick), never through it, while the truck rolls on; the
+  // tires then stop the truck. Checked until the truck is below v_min, where the tire
+  // regularization takes over (see the limitation in plant.hpp).
   PlantConfig cfg;
   cfg.grade_on = false;
   Plant p(TruckParams{}, Road(RoadParams{}), cfg);
@@ -228,11 +235,11 @@ TEST(Brakes, NeverReverseAWheel) {
     ASSERT_LT(++steps, 20000);
     for (int i = 0; i < 4; ++i) {
       const double w = p.outputs().omega_radps[static_cast<std::size_t>(i)];
-      ASSERT_GE(w, 0.0) << "t = " << p.outputs().t_s;
+      ASSERT_GE(w, -1e-9) << "t = " << p.outputs().t_s;
       w_min = std::min(w_min, w);
     }
   }
-  EXPECT_LT(w_min, 0.5);  // the wheels really were braked to (near) standstill
+  EXPECT_LT(w_min, 1e-9);  // the wheels really were braked to standstill
   EXPECT_LT(p.outputs().a_mps2, -1.0);
 }
 

@@ -55,6 +55,13 @@ TEST(SplitMu, AllLockedByHandItClimbs) {
   EXPECT_EQ(p.outputs().mu[0], 0.1);  // really on the ice
 }
 
+// Measured with the transient-slip tires, stick/slip brakes and the AMT clutch (issue 13),
+// max relative change of v and the wheel speeds at 10 s when h is halved:
+//   split-mu: h = 2 ms 4.2e-4, 1 ms 2.0e-4, 0.5 ms 1.5e-6
+//   gravel:   h = 2 ms 1.3e-3, 1 ms 5.4e-4, 0.5 ms 3.6e-4
+// (with the force-lag tires before: 4.1e-4 / 2.1e-4 split-mu, 5.7e-4 / 1.2e-4 gravel at
+// 2 / 1 ms). Gravel converges slowly: the friction map varies on the 0.1 m scale, which a
+// wheel crosses in ~25 steps at 15 km/h. h = 1 ms stays the default.
 TEST(Convergence, HalvingTheStepChangesSpeedsByLessThan1e3) {
   for (const char* road : {"split_mu", "gravel"}) {
     double worst = 0.0;

@@ -152,6 +152,25 @@ TEST(Runner, HandLocks) {
     ASSERT_GE(col, 0);
     EXPECT_EQ(r.trace.at(r.trace.rows() - 1, static_cast<std::size_t>(col)), 1.0);
   }
+  {  // locked by hand from the start, then rolls to a stop: not synchronized (issue 13)
+    for (bool end_on_lock : {true, false}) {
+      ToyParams p;
+      p.locked_at_start = {true, true, true};
+      p.decel_mps2 = 11.0;                   // stops after 1 s, before hold_after_lock_s = 4 s
+      if (!end_on_lock) p.decel_mps2 = 1.1;  // stops after 10 s, inside duration_s
+      ToyWorld world(p);
+      sim::NoController none;
+      sim::SimConfig c = config(20.0);
+      c.lock_at_start = {true, true, true};
+      c.hold_after_lock_s = 4.0;
+      c.end_on_lock = end_on_lock;
+      const auto r = sim::run_closed_loop(c, world, none);
+      EXPECT_FALSE(r.metrics.synchronized) << end_on_lock;
+      EXPECT_EQ(r.metrics.end, sim::EndReason::stopped) << end_on_lock;
+      EXPECT_EQ(sim::failure_reason(r.metrics), "stopped") << end_on_lock;
+      EXPECT_TRUE(std::isnan(r.metrics.t_sync_s)) << end_on_lock;
+    }
+  }
 }
 
 TEST(Runner, TraceLayoutDecimationAndDeterminism) {

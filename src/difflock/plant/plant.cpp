@@ -33,6 +33,9 @@ constexpr double kRollingZeroSpeed_mps = 0.1;
 /// Null-space threshold for the constraint matrices (entries are gear ratios of order 1).
 constexpr double kKernelThreshold = 1e-10;
 constexpr double kEngineRequestCeiling_Nm = 1e9;
+/// Gauss-Seidel sweeps of the brake stick/slip solve and the torque change that ends it.
+constexpr int kBrakeSweeps = 32;
+constexpr double kBrakeTolerance_Nm = 1e-6;
 }  // namespace
 
 LockMask to_mask(const driveline::LockSet& locks) noexcept {
@@ -86,50 +89,65 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
   if (ns > kMaxShafts || nd > kMaxDiffs || layout_.n_wheels() > kMaxWheels) {
     throw InputError("layout '" + layout_.name + "' exceeds the plant's fixed capacity");
   }
-  J_.resize(ns);
+  J_locked_.resize(ns);
   for (int s = 0; s < ns; ++s)
-    J_[s] = layout_.shaft_inertia_kgm2[static_cast<std::size_t>(s)];
-  J_[0] = J_e_out_;
+    J_locked_[s] = layout_.shaft_inertia_kgm2[static_cast<std::size_t>(s)];
+  // Open clutch: shaft 0 is the gearbox output side alone (its layout inertia); locked, the
+  // crank side (engine, flywheel, clutch) referred through the gear is added to it.
+  J_open_ = J_locked_;
+  J_locked_[0] += J_e_out_;
+  J_ = J_locked_;
   omega_ = ShaftVector::Zero(ns);
   tau_ = ShaftVector::Zero(ns);
 
-  const Eigen::MatrixXd M = J_.asDiagonal();
   const LockMask n_sets = LockMask{1} << nd;
-  sets_.resize(n_sets);
-  for (LockMask mask = 0; mask < n_sets; ++mask) {
-    const int rows = nd + std::popcount(mask);
-    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(rows, ns);
-    int row = 0;
-    for (int k = 0; k < nd; ++k) {
-      const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
-      const int o0 = d.output_shaft[0], o1 = d.output_shaft[1];
-      C(row, d.input_shaft) = 1.0;
-      if (mask & (LockMask{1} << k)) {  // (2.7): w_in = N w_out1 = N w_out2
-        C(row, o0) = -d.ratio;
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::MatrixXd M = (pass == 0 ? J_locked_ : J_open_).asDiagonal();
+    std::vector<LockSet>& sets = pass == 0 ? sets_ : sets_open_;
+    sets.resize(n_sets);
+    for (LockMask mask = 0; mask < n_sets; ++mask) {
+      const int rows = nd + std::popcount(mask);
+      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(rows, ns);
+      int row = 0;
+      for (int k = 0; k < nd; ++k) {
+        const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
+        const int o0 = d.output_shaft[0], o1 = d.output_shaft[1];
+        C(row, d.input_shaft) = 1.0;
+        if (mask & (LockMask{1} << k)) {  // (2.7): w_in = N w_out1 = N w_out2
+          C(row, o0) = -d.ratio;
+          ++row;
+          C(row, o0) = 1.0;
+          C(row, o1) = -1.0;
+        } else {  // (2.6): w_in = N (w_out1 + w_out2) / 2
+          C(row, o0) = -0.5 * d.ratio;
+          C(row, o1) = -0.5 * d.ratio;
+        }
         ++row;
-        C(row, o0) = 1.0;
-        C(row, o1) = -1.0;
-      } else {  // (2.6): w_in = N (w_out1 + w_out2) / 2
-        C(row, o0) = -0.5 * d.ratio;
-        C(row, o1) = -0.5 * d.ratio;
       }
-      ++row;
+      Eigen::FullPivLU<Eigen::MatrixXd> lu(C);
+      lu.setThreshold(kKernelThreshold);
+      const Eigen::MatrixXd S = lu.kernel();
+      const Eigen::MatrixXd R = S.transpose() * M * S;
+      const Eigen::MatrixXd A = S * R.ldlt().solve(S.transpose());
+      LockSet& set = sets[mask];
+      set.C = C;
+      set.S = S;
+      set.A = A;
+      set.P = A * M;
+      for (int c = 0; c <= nw_; ++c) {
+        const int col = c == 0 ? 0 : wshaft_[static_cast<std::size_t>(c - 1)];
+        for (int s = 0; s < ns; ++s)
+          set.Acol[static_cast<std::size_t>(c * kMaxShafts + s)] = A(s, col);
+      }
     }
-    Eigen::FullPivLU<Eigen::MatrixXd> lu(C);
-    lu.setThreshold(kKernelThreshold);
-    const Eigen::MatrixXd S = lu.kernel();
-    const Eigen::MatrixXd R = S.transpose() * M * S;
-    const Eigen::MatrixXd A = S * R.ldlt().solve(S.transpose());
-    LockSet& set = sets_[mask];
-    set.C = C;
-    set.S = S;
-    set.A = A;
-    set.P = A * M;
-    for (int c = 0; c <= nw_; ++c) {
-      const int col = c == 0 ? 0 : wshaft_[static_cast<std::size_t>(c - 1)];
-      for (int s = 0; s < ns; ++s)
-        set.Acol[static_cast<std::size_t>(c * kMaxShafts + s)] = A(s, col);
-    }
+  }
+  {
+    const double to_radps = kTwoPi / 60.0;
+    idle_radps_ = truck.engine_idle_rpm * to_radps;
+    release_radps_ = truck.clutch_release_rpm * to_radps;
+    cap_out_Nm_ = truck.clutch_capacity_Nm * i_g_ * truck.gearbox_efficiency;
+    half_patch_m_ = 0.5 * truck.tire_contact_length_m;
+    start_m_ = road.start_m();
   }
   fixed_6x4_ = ns == 7 && nw_ == 4 && nd == 3;
   {
@@ -185,42 +203,51 @@ Plant::Plant(const TruckParams& truck, const Road& road, const PlantConfig& cfg)
   // axles of a group and equally left/right (a is the previous step's acceleration).
   {
     const double g = truck.gravity_mps2;
-    int n_front = 0, n_rear = 0;
-    for (const Axle& ax : layout_.axles)
+    int n_front = 0, n_rear = 0, undriven_front = 0, undriven_rear = 0;
+    for (const Axle& ax : layout_.axles) {
       (ax.front_group ? n_front : n_rear)++;
-    const double front_static = truck.steer_axle_load_kg * n_front;
-    const double rear_static = truck.mass_kg - front_static;
-    const double transfer = truck.mass_kg * truck.cg_height_m / truck.wheelbase_m;
+      if (!ax.driven) (ax.front_group ? undriven_front : undriven_rear)++;
+    }
+    weight_N_ = truck.mass_kg * g * cos_a_;
+    front_static_N_ = n_rear > 0 ? truck.steer_axle_load_kg * n_front * g * cos_a_ : weight_N_;
+    transfer_kg_ =
+        n_front > 0 && n_rear > 0 ? truck.mass_kg * truck.cg_height_m / truck.wheelbase_m : 0.0;
+    undriven_front_share_ = n_front > 0 ? static_cast<double>(undriven_front) / n_front : 0.0;
+    undriven_rear_share_ = n_rear > 0 ? static_cast<double>(undriven_rear) / n_rear : 0.0;
     for (int i = 0; i < nw_; ++i) {
       const auto k = static_cast<std::size_t>(i);
       const Axle& ax = layout_.axles[static_cast<std::size_t>(layout_.wheel_axle[k])];
-      if (ax.front_group) {
-        fz_static_N_[k] = 0.5 * front_static * g * cos_a_ / n_front;
-        fz_transfer_kg_[k] = -0.5 * transfer / n_front;
-      } else {
-        fz_static_N_[k] = 0.5 * rear_static * g * cos_a_ / n_rear;
-        fz_transfer_kg_[k] = 0.5 * transfer / n_rear;
-      }
+      fz_front_[k] = ax.front_group;
+      fz_share_[k] = 0.5 / (ax.front_group ? n_front : n_rear);
     }
   }
+  compute_loads(truck.gravity_mps2 * sin_a_);
   update_outputs();
 }
 
 const Plant::ShaftMatrix& Plant::constraint_matrix(LockMask locks) const noexcept {
-  return sets_[locks].C;
+  return current_sets()[locks].C;
 }
 const Plant::ShaftMatrix& Plant::null_space(LockMask locks) const noexcept {
-  return sets_[locks].S;
+  return current_sets()[locks].S;
 }
 
-void Plant::update_loads() noexcept {
-  // Fz = static share * g cos(alpha) +- transfer share * m (a + g sin(alpha)) h_cg / wheelbase,
-  // with the per-wheel shares precomputed in the constructor (see there).
-  const double drive = a_ + truck_.gravity_mps2 * sin_a_;
+void Plant::compute_loads(double drive) noexcept {
+  // The front group's load falls with the transfer; clamping it to [0, W] and giving the
+  // rear group the rest keeps every load >= 0 and the sum W = m g cos(alpha) for any CG
+  // height (a lifted front group puts the whole weight on the rear group and vice versa).
+  const double front = std::clamp(front_static_N_ - transfer_kg_ * drive, 0.0, weight_N_);
+  const double rear = weight_N_ - front;
   for (int i = 0; i < nw_; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    Fz_[k] = std::max(fz_static_N_[k] + fz_transfer_kg_[k] * drive, 0.0);
+    Fz_[k] = (fz_front_[k] ? front : rear) * fz_share_[k];
   }
+  out_.Fz_undriven_N = front * undriven_front_share_ + rear * undriven_rear_share_;
+}
+
+void Plant::set_clutch_locked(bool locked) noexcept {
+  clutch_locked_ = locked;
+  J_ = locked ? J_locked_ : J_open_;
 }
 
 void Plant::init_steady_state(double v_mps) {
@@ -234,7 +261,12 @@ void Plant::init_steady_state(double v_mps) {
   for (auto& c : clutches_)
     c.set_engaged(false);
   out_ = PlantOutputs{};
-  update_loads();
+  set_clutch_locked(true);
+  releasing_ = false;
+  engagement_ = 1.0;
+  slip_sign_ = 1.0;
+  gov_int_rad_ = 0.0;
+  compute_loads(truck_.gravity_mps2 * sin_a_);
   const int nw = nw_;
   const double r = truck_.wheel_radius_m;
   const double g = truck_.gravity_mps2;
@@ -268,7 +300,11 @@ void Plant::init_steady_state(double v_mps) {
     const double frac = std::fabs(F) / cap;
     const double kappa = std::copysign(slip_for_force_fraction(s, frac), F);
     omega_[wshaft_[k]] = (v_ + kappa * std::max(std::fabs(v_), truck_.slip_min_speed_mps)) / r;
-    F_[k] = F;
+    // Steady state: the transient slip equals the slip, the force is its Magic Formula value
+    // (= F to the bisection's precision).
+    kappa_[k] = kappa;
+    mu_[k] = tps[k].mu;
+    F_[k] = tps[k].mu * Fz_[k] * magic_formula_shape(s.B, s.C, s.E, kappa);
   }
   for (int k = nd_ - 1; k >= 0; --k) {  // children before parents
     const Differential& d = layout_.diffs[static_cast<std::size_t>(k)];
@@ -283,7 +319,13 @@ void Plant::init_steady_state(double v_mps) {
   const double T_out = omega_[0] != 0.0 ? wheel_power / omega_[0] : 0.0;
   const double drag_out = truck_.engine_drag_torque_Nm * i_g_;
   T_ss_ = T_out + drag_out;
+  wc_ = omega_[0];
   const double rpm = omega_[0] * i_g_ * 60.0 / kTwoPi;
+  if (rpm < truck_.clutch_release_rpm) {
+    throw InputError("in gear " + std::to_string(cfg_.gear) + " the engine turns " +
+                     std::to_string(rpm) + " rpm at " + std::to_string(v_) +
+                     " m/s, below truck.clutch_release_rpm: the AMT would open the clutch");
+  }
   const double limit = truck_.full_load_torque_Nm(rpm) * i_g_ * truck_.gearbox_efficiency;
   if (T_ss_ > limit) {
     throw InputError("in gear " + std::to_string(cfg_.gear) + " the engine cannot hold " +
@@ -309,7 +351,7 @@ void Plant::apply_locks(LockMask new_locks, double* loss_per_diff) noexcept {
     if (!(closing & bit)) continue;
     const double e0 = kinetic_energy();
     const LockMask next = locks_ | bit;
-    const ShaftVector w = sets_[next].P * omega_;
+    const ShaftVector w = current_sets()[next].P * omega_;
     omega_ = w;
     locks_ = next;
     const double loss = e0 - kinetic_energy();
@@ -317,6 +359,7 @@ void Plant::apply_locks(LockMask new_locks, double* loss_per_diff) noexcept {
     if (loss_per_diff) loss_per_diff[k] = loss;
   }
   locks_ = new_locks;
+  if (clutch_locked_) wc_ = omega_[0];
 }
 
 void Plant::force_locks(LockMask locks) noexcept {
@@ -346,8 +389,10 @@ double Plant::engine_limit_Nm(double omega_out_radps) const noexcept {
   const std::vector<double>& y = truck_.engine_curve_Nm;
   const std::size_t n = x.size();
   double T = 0.0;
-  if (n == 0 || rpm < x.front() || rpm > x.back()) {
+  if (n == 0 || rpm > x.back() || !(rpm > 0.0)) {
     T = 0.0;
+  } else if (rpm < x.front()) {
+    T = y.front();  // held below the curve (see the header)
   } else {
     std::size_t i = curve_seg_;
     // Segment i is the first with rpm <= x[i] (what the linear search returns).
@@ -379,11 +424,68 @@ double Plant::kinetic_energy_n() const noexcept {
   double e = 0.5 * truck_.mass_kg * v_ * v_;
   for (int s = 0; s < ns; ++s)
     e += 0.5 * J[s] * w[s] * w[s];
+  if (!clutch_locked_) e += 0.5 * J_e_out_ * wc_ * wc_;  // the crank on its own
   return e;
 }
 
 double Plant::kinetic_energy() const noexcept {
   return kinetic_energy_n<0>();
+}
+
+template <int NS, int NW>
+void Plant::advance_shafts(const LockSet& set, const double* w_old, double T0, const double* cap,
+                           double* Tb) noexcept {
+  const double h = cfg_.h_s;
+  const double r = truck_.wheel_radius_m;
+  const int nw = NW > 0 ? NW : nw_;
+  const int ns = NS > 0 ? NS : layout_.n_shafts;
+  double* w = omega_.data();
+  // Only shaft 0 and the wheel shafts carry external torque, so the update is a sum of
+  // 1 + n_wheels columns of A (no general matrix-vector product).
+  const double* A = set.Acol.data();
+  const double c0 = h * T0;
+  for (int s = 0; s < ns; ++s)
+    w[s] = w_old[s] + c0 * A[s];
+  bool braking = false;
+  for (int i = 0; i < nw; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    Tb[k] = 0.0;
+    braking = braking || cap[k] > 0.0;
+    const double c = h * (-F_[k] * r);
+    const double* a = A + (i + 1) * kMaxShafts;
+    for (int s = 0; s < ns; ++s)
+      w[s] += c * a[s];
+  }
+  if (!braking) return;
+  // Friction brakes, stick/slip inside the step. Wheel i's end-of-step speed is affine in
+  // its brake torque with slope h A_ii > 0, so the torque that brings it exactly to rest is
+  // T* = -(speed without its brake) / (h A_ii). Clamped to +-capacity this is the Karnopp
+  // law with the zero-crossing decided inside the step: a wheel that the full capacity
+  // cannot stop slips with the capacity against its motion, one that it can stop ends the
+  // step at rest (stick), and the torque never exceeds what holds it there, so a brake never
+  // reverses a wheel. The wheels are coupled through the differentials, so the torques are
+  // found by projected Gauss-Seidel over the braked wheels (converges for the positive
+  // semi-definite A; every update of a torque is applied to all shaft speeds at once, so w
+  // stays consistent with the torques and power-exact whatever the iterate).
+  for (int sweep = 0; sweep < kBrakeSweeps; ++sweep) {
+    double change = 0.0;
+    for (int i = 0; i < nw; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (!(cap[k] > 0.0)) continue;
+      const double* a = A + (i + 1) * kMaxShafts;
+      const int si = wshaft_[k];
+      const double g = h * a[si];
+      const double T = std::clamp(-(w[si] - g * Tb[k]) / g, -cap[k], cap[k]);
+      const double d = T - Tb[k];
+      if (d == 0.0) continue;
+      Tb[k] = T;
+      const double c = h * d;
+      for (int s = 0; s < ns; ++s)
+        w[s] += c * a[s];
+      change = std::max(change, std::fabs(d));
+    }
+    if (change <= kBrakeTolerance_Nm) break;
+  }
 }
 
 template <int NS, int NW, int ND>
@@ -394,47 +496,83 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   const int nw = NW > 0 ? NW : nw_;
   const int ns = NS > 0 ? NS : layout_.n_shafts;
   const int nd = ND > 0 ? ND : nd_;
-  double* w = omega_.data();
+  const double eta_ig = i_g_ * truck_.gearbox_efficiency;
 
-  // Actuators (held over the step).
-  const double limit = engine_limit_Nm(w[0]);
+  // AMT: once the crank falls to the release speed the clutch ramps open, for good.
+  if (!releasing_ && wc_ * i_g_ < release_radps_) releasing_ = true;
+  if (releasing_ && engagement_ > 0.0) {
+    engagement_ = truck_.clutch_release_time_s > 0.0
+                      ? std::max(engagement_ - h / truck_.clutch_release_time_s, 0.0)
+                      : 0.0;
+  }
+  const double cap = cap_out_Nm_ * engagement_;
+
+  // Engine with the idle governor: a PI on crank speed toward idle (clamping anti-windup),
+  // its torque a floor under the driver's request; with the clutch released the AMT holds
+  // the engine at idle (governor only).
+  const double limit = engine_limit_Nm(wc_);
+  {
+    const double kp = truck_.idle_governor_kp_Nm_per_radps;
+    const double ki = truck_.idle_governor_ki_Nm_per_rad;
+    const double limit_crank = limit / eta_ig;
+    const double err = idle_radps_ - wc_ * i_g_;
+    gov_int_rad_ = std::clamp(gov_int_rad_ + err * h, 0.0, ki > 0.0 ? limit_crank / ki : 0.0);
+    governor_Nm_ = std::clamp(kp * err + ki * gov_int_rad_, 0.0, limit_crank) * eta_ig;
+  }
+  const double engine_request =
+      releasing_ ? governor_Nm_ : std::max(std::max(in.engine_request_Nm, 0.0), governor_Nm_);
   // Actuator outputs enter the step as the mean of their values at both ends (trapezoid:
   // second order for the smooth lag response instead of first order for a held value).
   const double engine_before = engine_.output();
-  const double lagged = 0.5 * (engine_before + engine_.step(std::max(in.engine_request_Nm, 0.0)));
+  const double lagged = 0.5 * (engine_before + engine_.step(engine_request));
   const double Te = std::min(lagged, limit) - truck_.engine_drag_torque_Nm * i_g_;
-  double Tb_applied[kMaxWheels];
+  double cap_b[kMaxWheels], Tb[kMaxWheels];
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const double brake_before = brakes_[k].output();
-    const double Tb = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
-    // Coulomb brake friction, regularized: full torque against the rotation above
-    // brake_zero_speed, fading linearly to zero at standstill, so it can never reverse a
-    // wheel (the stiffness T/(J w0) is kept well inside the explicit step's stability).
-    Tb_applied[k] = -Tb * std::clamp(w[wshaft_[k]] / truck_.brake_zero_speed_radps, -1.0, 1.0);
-    out_.T_brake_Nm[k] = std::fabs(Tb_applied[k]);
+    cap_b[k] = 0.5 * (brake_before + brakes_[k].step(in.brake_request_Nm[k]));
   }
 
-  // Shaft torques and the driveline step.
-  const LockSet& set = sets_[locks_];
-  // Only the transmission output and the wheel shafts carry external torque, so the
-  // update is a sum of 1 + n_wheels columns of A (no general matrix-vector product).
+  // Driveline and clutch. Locked, the crank is part of shaft 0 and the clutch carries
+  // T_c = T_e - J_e dw0/dt; when that exceeds the capacity the clutch breaks away and the
+  // step is redone with the clutch slipping (capacity torque in the direction it needed).
+  double* w = omega_.data();
   double w_old[kMaxShafts];
   for (int s = 0; s < ns; ++s)
     w_old[s] = w[s];
-  {
-    const double* A = set.Acol.data();
-    const double c0 = h * Te;
-    for (int s = 0; s < ns; ++s)
-      w[s] += c0 * A[s];
-    for (int i = 0; i < nw; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      const double c = h * (Tb_applied[k] - F_[k] * r);
-      const double* a = A + (i + 1) * kMaxShafts;
-      for (int s = 0; s < ns; ++s)
-        w[s] += c * a[s];
+  const double wc_old = wc_;
+  double Tc = 0.0;
+  if (clutch_locked_) {
+    advance_shafts<NS, NW>(sets_[locks_], w_old, Te, cap_b, Tb);
+    Tc = Te - J_e_out_ * (w[0] - w_old[0]) / h;
+    if (std::fabs(Tc) > cap) {
+      slip_sign_ = Tc > 0.0 ? 1.0 : -1.0;
+      set_clutch_locked(false);
+      Tc = slip_sign_ * cap;
+      advance_shafts<NS, NW>(sets_open_[locks_], w_old, Tc, cap_b, Tb);
     }
+  } else {
+    const double slip0 = wc_old - w_old[0];
+    if (slip0 != 0.0) slip_sign_ = slip0 > 0.0 ? 1.0 : -1.0;
+    Tc = slip_sign_ * cap;
+    advance_shafts<NS, NW>(sets_open_[locks_], w_old, Tc, cap_b, Tb);
   }
+  double Te_applied = Te;
+  bool lock_up = false;
+  if (clutch_locked_) {
+    wc_ = w[0];
+  } else {
+    // The crank on its own; engine friction holds it at rest rather than reversing it.
+    const double wc_new = wc_old + h * (Te - Tc) / J_e_out_;
+    if (wc_new < 0.0) {
+      wc_ = 0.0;
+      Te_applied = Tc - J_e_out_ * wc_old / h;
+    } else {
+      wc_ = wc_new;
+    }
+    lock_up = cap > 0.0 && slip_sign_ * (wc_ - w[0]) <= 0.0;  // the slip reached zero
+  }
+  const LockSet& set = current_sets()[locks_];
   if (++steps_ % kProjectEvery == 0) {
     const double scale = std::max(omega_.cwiseAbs().maxCoeff(), 1.0);
     out_.constraint_drift = (set.C * omega_).cwiseAbs().maxCoeff() / scale;
@@ -464,39 +602,75 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
     const auto k = static_cast<std::size_t>(i);
     const int s = wshaft_[k];
     const double wm = 0.5 * (w_old[s] + w[s]);
-    wb += Tb_applied[k] * wm;
+    wb += Tb[k] * wm;
     wt += -F_[k] * r * wm + F_[k] * 0.5 * (v_old + v_);
+    out_.T_brake_Nm[k] = std::fabs(Tb[k]);
+    out_.T_brake_signed_Nm[k] = Tb[k];
   }
-  out_.work_engine_J += h * Te * 0.5 * (w_old[0] + w[0]);
+  if (clutch_locked_) wc_ = w[0];
+  out_.work_engine_J += h * Te_applied * 0.5 * (wc_old + wc_);
+  if (!clutch_locked_) {
+    out_.work_clutch_J -= h * Tc * (0.5 * (wc_old + wc_) - 0.5 * (w_old[0] + w[0]));
+  }
   out_.work_brake_J += h * wb;
   out_.work_tire_J += h * wt;
   out_.work_resistance_J += -h * R * 0.5 * (v_old + v_);
+  out_.T_clutch_Nm = Tc;
+  if (lock_up) {
+    // The clutch locks up: crank and gearbox take their common momentum-conserving speed
+    // (a plastic impact between nearly equal speeds; the loss is clutch dissipation).
+    const double e0 = kinetic_energy_n<NS>();
+    const double J0 = J_open_[0];
+    omega_[0] = (J0 * omega_[0] + J_e_out_ * wc_) / (J0 + J_e_out_);
+    set_clutch_locked(true);
+    const ShaftVector wp = sets_[locks_].P * omega_;
+    omega_ = wp;
+    w = omega_.data();
+    wc_ = w[0];
+    out_.work_clutch_J -= e0 - kinetic_energy_n<NS>();
+  }
 
-  // Tires: loads with the previous step's acceleration, then the relaxation lag toward the
-  // Magic Formula force at the new slip (exact exponential for a held target; one
-  // exp per step, the time constant sigma / max(|v|, v_min) is the same for every tire).
-  const double drive = a_ + truck_.gravity_mps2 * sin_a_;
+  // Tires: loads with the previous step's acceleration, then the transient slips relax
+  // toward the slip of the new speeds (implicit Euler, stable for any relaxation length,
+  // tire.hpp), and the forces are the Magic Formula of the transient slips at the new
+  // friction and loads.
+  compute_loads(a_ + truck_.gravity_mps2 * sin_a_);
   const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
-  // Relaxation time constant sigma / max(|v|, v_min). The floor v_min keeps the lag in
-  // front of the (then very stiff, damper-like) regularized slip at standstill; without
-  // it the wheel/tire mode is unstable for the explicit step (h * Ck r^2 / (J v) >> 2).
-  // Known limitation: after a full stop the lagged force (tau = 1.2 s) rocks the truck.
-  const double rate = vabs / truck_.relaxation_length_m;
-  const double blend = 1.0 - std::exp(-h * rate);  // exact for the held target
+  const double hv = h * vabs;
+  const double inv_cx = 1.0 / truck_.tire_longitudinal_stiffness_Npm;
   int loose = 0;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    Fz_[k] = std::max(fz_static_N_[k] + fz_transfer_kg_[k] * drive, 0.0);
-    const TrackPoint tp =
-        road_.at(x_ + wheel_offset_m_[k], wside_[k] == 0 ? Track::left : Track::right);
-    loose += tp.loose ? 1 : 0;
+    const double d = x_ + wheel_offset_m_[k];
+    const Track track = wside_[k] == 0 ? Track::left : Track::right;
+    const TrackPoint tp = road_.at(d, track);
     const double wk = w[wshaft_[k]];
-    const double kappa = (r * wk - v_) / vabs;
-    const double Fss = tp.mu * Fz_[k] * magic_formula_shape(tp.B, tp.C, tp.E, kappa);
-    F_[k] += blend * (Fss - F_[k]);
-    out_.slip[k] = kappa;
-    out_.mu[k] = tp.mu;
+    const double lo = d - half_patch_m_, hi = d + half_patch_m_;
+    double mu_k = tp.mu;
+    if (lo < start_m_ && hi > start_m_) {
+      // The contact patch straddles the start of the section: the force is the patch's
+      // mean, a share fa on the approach surface and 1 - fa on the section's (at the middle
+      // of the patch's part there), so a friction step is crossed over the patch length.
+      const double fa = (start_m_ - lo) / (2.0 * half_patch_m_);
+      const TrackPoint ta = road_.at(lo, track);
+      const TrackPoint ts = road_.at(0.5 * (start_m_ + hi), track);
+      loose += (fa >= 0.5 ? ta.loose : ts.loose) ? 1 : 0;
+      mu_k = fa * ta.mu + (1.0 - fa) * ts.mu;
+      const double sigma =
+          (fa * ta.B * ta.C * ta.mu + (1.0 - fa) * ts.B * ts.C * ts.mu) * Fz_[k] * inv_cx;
+      kappa_[k] = (sigma * kappa_[k] + h * (r * wk - v_)) / (sigma + hv);
+      F_[k] = Fz_[k] * (fa * ta.mu * magic_formula_shape(ta.B, ta.C, ta.E, kappa_[k]) +
+                        (1.0 - fa) * ts.mu * magic_formula_shape(ts.B, ts.C, ts.E, kappa_[k]));
+    } else {
+      loose += tp.loose ? 1 : 0;
+      const double sigma = tp.B * tp.C * tp.mu * Fz_[k] * inv_cx;
+      kappa_[k] = (sigma * kappa_[k] + h * (r * wk - v_)) / (sigma + hv);
+      F_[k] = tp.mu * Fz_[k] * magic_formula_shape(tp.B, tp.C, tp.E, kappa_[k]);
+    }
+    mu_[k] = mu_k;
+    out_.slip[k] = kappa_[k];
+    out_.mu[k] = mu_k;
     out_.omega_radps[k] = wk;
     out_.F_N[k] = F_[k];
     out_.Fz_N[k] = Fz_[k];
@@ -508,9 +682,9 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   t_ += h;
 
   // Outputs (the per-wheel ones are written above).
-  write_vehicle_outputs(yaw, w[0]);
+  write_vehicle_outputs(yaw);
   out_.kinetic_energy_J = kinetic_energy_n<NS>();
-  out_.T_engine_Nm = Te;
+  out_.T_engine_Nm = Te_applied;
   out_.engine_limit_Nm = limit;
 
   // Dog clutches on the wheel-speed differences.
@@ -549,15 +723,17 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
       }
     }
     update_outputs();
-    out_.T_engine_Nm = Te;
+    out_.T_engine_Nm = Te_applied;
     out_.engine_limit_Nm = limit;
   }
-  if (!std::isfinite(v_) || !std::isfinite(omega_[0])) return PlantStatus::non_finite;
-  if (v_ <= 0.0) return PlantStatus::stalled;
+  if (!std::isfinite(v_) || !std::isfinite(omega_[0]) || !std::isfinite(wc_)) {
+    return PlantStatus::non_finite;
+  }
+  if (v_ <= 0.0 || !(wc_ > 0.0)) return PlantStatus::stalled;
   return PlantStatus::ok;
 }
 
-void Plant::write_vehicle_outputs(double yaw_force_sum_N, double omega_engine_radps) noexcept {
+void Plant::write_vehicle_outputs(double yaw_force_sum_N) noexcept {
   out_.t_s = t_;
   out_.x_m = x_;
   out_.v_mps = v_;
@@ -565,7 +741,10 @@ void Plant::write_vehicle_outputs(double yaw_force_sum_N, double omega_engine_ra
   out_.n_wheels = nw_;
   out_.n_diffs = nd_;
   out_.yaw_moment_Nm = 0.5 * truck_.track_width_m * yaw_force_sum_N;
-  out_.engine_speed_rpm = omega_engine_radps * i_g_ * 60.0 / kTwoPi;
+  out_.engine_speed_rpm = wc_ * i_g_ * 60.0 / kTwoPi;
+  out_.clutch_engaged = clutch_locked_;
+  out_.clutch_released = releasing_;
+  out_.clutch_slip_radps = (wc_ - omega_[0]) * i_g_;
   out_.steer_wheel_speed_radps = v_ / truck_.wheel_radius_m;
   out_.locks = locks_;
   for (int k = 0; k < nd_; ++k) {
@@ -588,9 +767,11 @@ void Plant::update_outputs() noexcept {
     out_.omega_radps[k] = omega_[wshaft_[k]];
     out_.F_N[k] = F_[k];
     out_.Fz_N[k] = Fz_[k];
+    out_.mu[k] = mu_[k];
+    out_.slip[k] = kappa_[k];
     yaw += (wside_[k] == 0 ? -F_[k] : F_[k]);
   }
-  write_vehicle_outputs(yaw, omega_[0]);
+  write_vehicle_outputs(yaw);
   out_.kinetic_energy_J = kinetic_energy();
 }
 

@@ -1,11 +1,13 @@
 #pragma once
 // The nonlinear truck plant (DESIGN.md section 3): longitudinal vehicle motion (2.1) with
 // grade, rolling resistance and aero drag; normal loads with pitch transfer; Magic Formula
-// tires with relaxation; a rigid driveline of constrained shafts for any layout and lock
-// state; engine (full-load curve, gearbox, dead time + lag) and brake actuators (dead time,
-// lag, rate limit, capacity); dog clutches with an engagement window and a
-// momentum-conserving plastic impact when a lock closes. The plant knows nothing of the
-// controllers: it takes torque and lock requests and reports true signals.
+// tires on a transient (relaxation-length) slip state; a rigid driveline of constrained
+// shafts for any layout and lock state; an AMT friction clutch between the crank and the
+// gearbox with an idle governor; engine (full-load curve, gearbox, dead time + lag) and
+// friction brakes (dead time, lag, rate limit, capacity, stick/slip); dog clutches with an
+// engagement window and a momentum-conserving plastic impact when a lock closes. The plant
+// knows nothing of the controllers: it takes torque and lock requests and reports true
+// signals.
 //
 // Usage (the closed-loop runner owns the ECU rate, the sensors and the driver):
 //
@@ -21,26 +23,43 @@
 //   for (...) { p.step(in); const plant::PlantOutputs& y = p.outputs(); ... }
 //
 // Integration: semi-implicit (symplectic) Euler with fixed step h: shaft speeds and the
-// vehicle speed are advanced with the forces at the start of the step, then the tire force
-// states relax toward the Magic Formula value at the new slip (implicit Euler of the lag).
-// The shaft update is exactly power-consistent (see driveline_dynamics notes in plant.cpp).
-// The normal loads of a step use the acceleration of the previous step (a one-step lag that
-// avoids an algebraic loop between load transfer and tire forces). Actuator torques enter
-// a step as the mean of the actuator outputs at its two ends. Default h = 1 ms, chosen by
-// the step-halving study in tests/plant/test_scenarios.cpp: halving h changes v and every
-// wheel speed at t = 10 s (open-loop, PI driver) by 2.1e-4 (split-mu) and 1.2e-4 (gravel)
-// relative; h = 2 ms gives 4.1e-4 / 5.7e-4.
+// vehicle speed are advanced with the forces at the start of the step, then the transient
+// slips relax toward the slip of the new speeds (implicit Euler, tire.hpp) and the forces are the
+// Magic Formula of the new transient slips at the friction and loads of the new position. The shaft
+// update is exactly power-consistent (see the notes in plant.cpp). The normal loads of a step use
+// the acceleration of the previous step (a one-step lag that avoids an algebraic loop between load
+// transfer and tire forces); they are clamped with redistribution so that they are never negative
+// and always sum to m g cos(grade). Actuator torques enter a step as the mean of the actuator
+// outputs at its two ends. Default h = 1 ms, from the step-halving study in
+// tests/plant/test_scenarios.cpp: halving h changes v and every wheel speed at t = 10 s (open loop,
+// PI driver) by 2.0e-4 (split-mu) and 5.4e-4 (gravel) relative.
+//
+// Friction elements, each with an exact "would this step cross zero?" check inside the
+// step (Karnopp-type stick/slip): a brake opposes the rotation of its wheel, holds it at
+// rest while the torque needed to do so is within its capacity (stick) and never reverses
+// it; the crank never turns backwards. The AMT clutch is locked (crank and gearbox input
+// one shaft) while the torque it must transmit is within its capacity, slips with the
+// capacity torque against the slip otherwise, and locks up again when the slip crosses
+// zero (momentum-conserving, the loss is clutch dissipation). The idle governor's torque is
+// a floor under the driver's request, so in gear it holds the engine at idle and the truck
+// creeps (AMT "idle driving"). When the engine falls below idle to
+// TruckParams::clutch_release_rpm (the governor cannot hold it), the AMT ramps the clutch
+// open against a stall and keeps it open: the crank is then its own shaft under the idle
+// governor (the AMT has taken engine control: the driver's request is ignored), and the
+// driveline runs without the engine inertia.
+// Below the first full-load curve point the engine torque is held at that point's value
+// (assumption: the governor can pull the engine back up to idle).
 //
 // Locks follow the requests: a clutch closes after its engagement window (dog_clutch.hpp)
 // and opens as soon as its request bit is dropped. force_locks() closes locks at once (by
 // hand, skipping the window); keep their request bits set or the next step opens them.
 //
-// Known limitation: the force-lag tire (time constant sigma / max(|v|, v_min), 1.2 s at
-// standstill) lets a truck braked to a full stop rock back and forth for a few seconds;
-// the plant is meant for rolling trucks (v well above v_min = 0.5 m/s).
+// Known limitation: at standstill the transient slip relaxes with sigma / v_min (up to
+// 1.2 s on dry asphalt), so a truck braked to a full stop rocks on its tires for a few
+// seconds; the plant is meant for rolling trucks (v well above v_min = 0.5 m/s).
 //
 // step() is noexcept and allocation-free: the reduced-coordinate matrices of every lock set
-// of the layout are precomputed at construction.
+// of the layout (with the clutch locked and open) are precomputed at construction.
 
 #include <Eigen/Core>
 
@@ -97,14 +116,25 @@ struct PlantOutputs {
   int n_wheels = 0;
   int n_diffs = 0;
   std::array<double, kMaxWheels> omega_radps{};  ///< driven wheel speeds
-  std::array<double, kMaxWheels> F_N{};          ///< longitudinal tire forces (state)
-  std::array<double, kMaxWheels> Fz_N{};         ///< normal loads
+  std::array<double, kMaxWheels> F_N{};          ///< longitudinal tire forces, |F| <= mu Fz
+  std::array<double, kMaxWheels> Fz_N{};         ///< normal loads (>= 0)
   std::array<double, kMaxWheels> mu{};           ///< peak friction under each wheel
-  std::array<double, kMaxWheels> slip{};         ///< regularized slip
+  std::array<double, kMaxWheels> slip{};         ///< transient slip k' (tire.hpp)
   std::array<double, kMaxWheels> T_brake_Nm{};   ///< applied brake torque magnitude (>= 0)
-  double T_engine_Nm = 0.0;                      ///< applied torque at the transmission output
-  double engine_limit_Nm = 0.0;  ///< full-load torque at the transmission output now
-  double engine_speed_rpm = 0.0;
+  /// Applied brake torque on the wheel shaft, signed (opposes the rotation or holds it).
+  std::array<double, kMaxWheels> T_brake_signed_Nm{};
+  /// Load on the undriven axles; with Fz_N it sums to m g cos(grade).
+  double Fz_undriven_N = 0.0;
+  /// Applied engine torque at the transmission output (crank torque i_g, the full-load
+  /// limit with eta), including the idle governor's share.
+  double T_engine_Nm = 0.0;
+  double engine_limit_Nm = 0.0;    ///< full-load torque at the transmission output now
+  double engine_speed_rpm = 0.0;   ///< crank speed (>= 0)
+  bool clutch_engaged = true;      ///< AMT clutch locked (crank = i_g x transmission output)
+  bool clutch_released = false;    ///< the AMT has opened (or is opening) the clutch for good
+  double clutch_slip_radps = 0.0;  ///< crank speed minus i_g x transmission-output speed
+  /// Torque the clutch transmits, referred to the transmission output like T_engine_Nm.
+  double T_clutch_Nm = 0.0;
   double steer_wheel_speed_radps = 0.0;                    ///< undriven wheels roll at v / r
   LockMask locks = 0;                                      ///< engaged locks
   std::array<double, kMaxDiffs> speed_difference_radps{};  ///< per differential (clutch signal)
@@ -117,6 +147,9 @@ struct PlantOutputs {
   double work_brake_J = 0.0;
   double work_tire_J = 0.0;        ///< on the wheels (-F r w) plus on the vehicle (F v)
   double work_resistance_J = 0.0;  ///< grade, rolling resistance, aero (<= 0 uphill)
+  double work_clutch_J = 0.0;      ///< clutch slip and lock-up losses (<= 0)
+  // Energy balance: kinetic_energy_J(t) - kinetic_energy_J(0) = work_engine_J + work_brake_J
+  //   + work_tire_J + work_resistance_J + work_clutch_J - shock_energy_J (to rounding).
 };
 
 enum class PlantStatus : std::uint8_t { ok, non_finite, stalled };
@@ -150,12 +183,16 @@ class Plant {
   const PlantConfig& config() const noexcept { return cfg_; }
   double h_s() const noexcept { return cfg_.h_s; }
   double gear_ratio() const noexcept { return i_g_; }
-  /// Engine + transmission inertia referred to the transmission output (J_crank i_g^2).
+  /// Engine + clutch inertia referred to the transmission output (J_crank i_g^2).
   double engine_inertia_at_output_kgm2() const noexcept { return J_e_out_; }
+  /// Crank speed referred to the transmission output (crank / i_g), >= 0.
+  double crank_speed_at_output_radps() const noexcept { return wc_; }
   /// Torque the driver needs at the transmission output to hold the initial speed.
   double steady_state_engine_torque_Nm() const noexcept { return T_ss_; }
 
-  /// All shaft speeds (shaft coordinates; shaft 0 = transmission output).
+  /// All shaft speeds (shaft coordinates; shaft 0 = transmission output). The shaft
+  /// inertias, constraint matrices and null spaces are those of the current clutch state
+  /// (shaft 0 carries the engine inertia while the clutch is locked).
   using ShaftVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxShafts, 1>;
   using ShaftMatrix =
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxShafts, kMaxShafts>;
@@ -183,15 +220,26 @@ class Plant {
   PlantStatus step_n(const PlantInput& in) noexcept;
   template <int NS>
   double kinetic_energy_n() const noexcept;
+  /// One driveline update from the speeds in `w_old` into omega_ with the torque `T0` on
+  /// shaft 0 and the tire forces, then the stick/slip brake torques (capacities `cap`)
+  /// written into `Tb`. Shared by both step paths (same expressions, same order).
+  template <int NS, int NW>
+  void advance_shafts(const LockSet& set, const double* w_old, double T0, const double* cap,
+                      double* Tb) noexcept;
+  const std::vector<LockSet>& current_sets() const noexcept {
+    return clutch_locked_ ? sets_ : sets_open_;
+  }
+  void set_clutch_locked(bool locked) noexcept;
+  /// Normal loads for the drive term a + g sin(alpha) (clamped with redistribution).
+  void compute_loads(double drive) noexcept;
   /// Full-load torque at the transmission output for a transmission-output speed
   /// (TruckParams::full_load_torque_Nm * i_g * eta, searching from the last segment).
   double engine_limit_Nm(double omega_out_radps) const noexcept;
   void apply_locks(LockMask new_locks, double* loss_per_diff) noexcept;
-  void update_loads() noexcept;
   void update_outputs() noexcept;
   /// The vehicle-level outputs and the clutch signals (speed differences, from the per-wheel
   /// omega_radps already written), shared by step_n and update_outputs.
-  void write_vehicle_outputs(double yaw_force_sum_N, double omega_engine_radps) noexcept;
+  void write_vehicle_outputs(double yaw_force_sum_N) noexcept;
   double kinetic_energy() const noexcept;
 
   TruckParams truck_;
@@ -201,8 +249,10 @@ class Plant {
   double i_g_ = 1.0;
   double J_e_out_ = 0.0;
   double T_ss_ = 0.0;
-  std::vector<LockSet> sets_;
-  ShaftVector J_;
+  std::vector<LockSet> sets_;       ///< clutch locked: shaft 0 carries the engine inertia
+  std::vector<LockSet> sets_open_;  ///< clutch slipping or open
+  ShaftVector J_;                   ///< current (J_locked_ or J_open_)
+  ShaftVector J_locked_, J_open_;
   ShaftVector omega_;
   ShaftVector tau_;
   LockMask locks_ = 0;
@@ -211,11 +261,30 @@ class Plant {
   double crr_ = 0.0;  ///< rolling-resistance coefficient under the wheels (last step)
   std::array<double, kMaxWheels> F_{};
   std::array<double, kMaxWheels> Fz_{};
+  std::array<double, kMaxWheels> kappa_{};  ///< transient slips (tire states)
+  std::array<double, kMaxWheels> mu_{};     ///< friction under each wheel (last step)
+  // AMT clutch and idle governor.
+  bool clutch_locked_ = true;
+  bool releasing_ = false;      ///< the AMT is opening (or has opened) the clutch
+  double engagement_ = 1.0;     ///< capacity fraction, 1 -> 0 while releasing
+  double slip_sign_ = 1.0;      ///< direction of the slip torque (crank faster: +1)
+  double wc_ = 0.0;             ///< crank speed referred to the transmission output
+  double gov_int_rad_ = 0.0;    ///< idle-governor integral of the crank-speed error
+  double governor_Nm_ = 0.0;    ///< governor torque request at the transmission output
+  double cap_out_Nm_ = 0.0;     ///< full clutch capacity at the transmission output
+  double idle_radps_ = 0.0;     ///< idle crank speed
+  double release_radps_ = 0.0;  ///< clutch_release_rpm at the crank
+  double half_patch_m_ = 0.0;   ///< half the tire contact length
+  double start_m_ = 0.0;        ///< road distance where the section begins
   std::array<double, kMaxWheels> wheel_offset_m_{};
-  std::array<double, kMaxWheels> fz_static_N_{};     ///< static normal load per wheel
-  std::array<double, kMaxWheels> fz_transfer_kg_{};  ///< dFz per unit (a + g sin alpha)
-  std::array<int, kMaxWheels> wshaft_{};             ///< cached layout_.wheel_shaft
-  std::array<int, kMaxWheels> wside_{};              ///< cached layout_.wheel_side
+  std::array<double, kMaxWheels> fz_share_{};  ///< wheel's share of its group's load
+  std::array<bool, kMaxWheels> fz_front_{};    ///< wheel belongs to the front (steer) group
+  double weight_N_ = 0.0;                      ///< m g cos(alpha)
+  double front_static_N_ = 0.0;                ///< static load of the front group
+  double transfer_kg_ = 0.0;                   ///< front-to-rear load per (a + g sin alpha)
+  double undriven_front_share_ = 0.0, undriven_rear_share_ = 0.0;
+  std::array<int, kMaxWheels> wshaft_{};  ///< cached layout_.wheel_shaft
+  std::array<int, kMaxWheels> wside_{};   ///< cached layout_.wheel_side
   int nw_ = 0, nd_ = 0;
   DelayLagActuator engine_;
   std::array<DelayLagActuator, kMaxWheels> brakes_{};

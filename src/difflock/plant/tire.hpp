@@ -4,9 +4,30 @@
 //   F_x = mu_peak * F_z * sin(C * atan(B k - E (B k - atan(B k))))
 //
 // with the shape (B, C, E) of a surface and its peak friction mu_peak (the MathWorks
-// "Tire-Road Interaction (Magic Formula)" typical values give D = mu_peak). The slip is
-// regularized at low speed, k = (r w - v) / max(|v|, v_min), and the force follows the
-// steady-state value with the relaxation-length lag tau = sigma / max(|v|, v_min).
+// "Tire-Road Interaction (Magic Formula)" typical values give D = mu_peak).
+//
+// Transient behaviour (Plant): the force is the Magic Formula evaluated on a transient
+// slip k' (the contact-patch deflection divided by the relaxation length sigma) at the
+// CURRENT peak friction and normal load, never a lagged force. k' obeys the first-order
+// relaxation of the single contact point transient tyre model (Pacejka, Tire and Vehicle
+// Dynamics, 3rd ed., section 7.2: sigma dk'/dt + |V_x| k' = -V_sx = r w - v), with |V_x|
+// replaced by max(|v|, v_min) at low speed (the usual regularization that keeps the
+// standstill mode bounded):
+//
+//   sigma dk'/dt + max(|v|, v_min) k' = r w - v,   sigma = C_Fk / C_x,
+//
+// where C_Fk = B C mu_peak F_z is the slip stiffness (the Magic Formula's slope at zero
+// slip) and C_x the longitudinal carcass stiffness (TruckParams::
+// tire_longitudinal_stiffness_Npm): the relaxation length is the slip stiffness over the
+// carcass stiffness (Pacejka 7.2), so it shrinks with friction and load and the contact
+// patch stays a spring of fixed stiffness C_x (on ice sigma is a few cm, on dry asphalt
+// ~0.6 m). The plant integrates it with implicit Euler (stable for any sigma, exact in
+// steady state; sigma -> 0 gives the steady-state slip), and since |sin(C atan(.))| <= 1,
+// |F_x| <= mu_peak F_z at every step by construction. In steady state k' equals the
+// regularized slip (r w - v) / max(|v|, v_min). Where the contact patch (length
+// TruckParams::tire_contact_length_m) straddles the start of a road section, mu_peak, the
+// slip stiffness and the force are the patch means of the two surfaces (the friction step
+// is crossed over the patch length, not in one instant), and |F_x| <= (mean mu) F_z.
 
 #include <cmath>
 #include <string>

@@ -78,6 +78,24 @@ TruckParams truck_from_config(const ConfigTable& t) {
   p.gravity_mps2 = t.number("gravity_mps2", d.gravity_mps2, pos);
   p.relaxation_length_m = t.number("relaxation_length_m", d.relaxation_length_m, pos);
   p.slip_min_speed_mps = t.number("slip_min_speed_mps", d.slip_min_speed_mps, pos);
+  // AMT clutch and idle governor (issue 13).
+  p.clutch_capacity_Nm = t.number("clutch_capacity_Nm", d.clutch_capacity_Nm, pos);
+  p.clutch_release_rpm = t.number("clutch_release_rpm", d.clutch_release_rpm, pos);
+  p.clutch_release_time_s =
+      t.number("clutch_release_time_s", d.clutch_release_time_s, NumberRule::closed(0.0, 5.0));
+  p.idle_governor_kp_Nm_per_radps =
+      t.number("idle_governor_kp_Nm_per_radps", d.idle_governor_kp_Nm_per_radps, nonneg);
+  p.idle_governor_ki_Nm_per_rad =
+      t.number("idle_governor_ki_Nm_per_rad", d.idle_governor_ki_Nm_per_rad, nonneg);
+  p.tire_longitudinal_stiffness_Npm =
+      t.number("tire_longitudinal_stiffness_Npm", d.tire_longitudinal_stiffness_Npm,
+               NumberRule::closed(1e4, 1e8));
+  p.tire_contact_length_m =
+      t.number("tire_contact_length_m", d.tire_contact_length_m, NumberRule::closed(0.0, 1.0));
+  if (!(p.clutch_release_rpm <= p.engine_idle_rpm)) {
+    t.fail("clutch_release_rpm",
+           "must be at most engine_idle_rpm (above idle the governor holds the engine)");
+  }
   if (!(p.steer_axle_load_kg < p.mass_kg)) {
     t.fail("steer_axle_load_kg", "must be less than mass_kg");
   }
@@ -128,6 +146,13 @@ void to_config(const TruckParams& p, toml::table& o) {
   o.insert_or_assign("gravity_mps2", p.gravity_mps2);
   o.insert_or_assign("relaxation_length_m", p.relaxation_length_m);
   o.insert_or_assign("slip_min_speed_mps", p.slip_min_speed_mps);
+  o.insert_or_assign("clutch_capacity_Nm", p.clutch_capacity_Nm);
+  o.insert_or_assign("clutch_release_rpm", p.clutch_release_rpm);
+  o.insert_or_assign("clutch_release_time_s", p.clutch_release_time_s);
+  o.insert_or_assign("idle_governor_kp_Nm_per_radps", p.idle_governor_kp_Nm_per_radps);
+  o.insert_or_assign("idle_governor_ki_Nm_per_rad", p.idle_governor_ki_Nm_per_rad);
+  o.insert_or_assign("tire_longitudinal_stiffness_Npm", p.tire_longitudinal_stiffness_Npm);
+  o.insert_or_assign("tire_contact_length_m", p.tire_contact_length_m);
 }
 
 }  // namespace difflock::plant

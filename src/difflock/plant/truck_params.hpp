@@ -51,8 +51,8 @@ struct TruckParams {
   double brake_dead_time_s = 0.010;
   double brake_lag_s = 0.030;
   double brake_rate_limit_Nm_per_s = 200000.0;
-  /// Below this wheel speed the brake torque fades linearly to zero so a brake can
-  /// never reverse a wheel (Coulomb friction regularized; see Plant).
+  /// Obsolete since the brakes are stick/slip friction (Plant): read so that older
+  /// configurations still load, no effect on the plant.
   double brake_zero_speed_radps = 0.5;
 
   // Resistances.
@@ -63,8 +63,28 @@ struct TruckParams {
   double gravity_mps2 = 9.81;
 
   // Tires.
-  double relaxation_length_m = 0.6;  ///< sigma: force lag time constant sigma/max(|v|, v_min)
-  double slip_min_speed_mps = 0.5;   ///< v_min of the slip and relaxation regularization
+  /// Obsolete: the relaxation length is now C_Fk / tire_longitudinal_stiffness_Npm
+  /// (tire.hpp); read so that older configurations still load, no effect on the plant.
+  double relaxation_length_m = 0.6;
+  double slip_min_speed_mps = 0.5;  ///< v_min of the slip and relaxation regularization
+
+  // AMT friction clutch and idle governor (issue 13; sources in configs/truck.toml).
+  /// Dry-clutch torque capacity at the crank (fully engaged).
+  double clutch_capacity_Nm = 3300.0;
+  /// Engine speed below which the AMT opens the clutch (to avoid a stall); it stays open.
+  /// Between it and idle the idle governor holds the engine in gear (the truck creeps).
+  double clutch_release_rpm = 500.0;
+  /// Time the AMT takes to ramp the capacity from full to zero once it opens (0 = at once).
+  double clutch_release_time_s = 0.2;
+  /// Idle governor, a PI on crank speed toward engine_idle_rpm: crank torque per rad/s.
+  double idle_governor_kp_Nm_per_radps = 15.0;
+  /// Idle governor integral gain: crank torque per rad of accumulated speed error.
+  double idle_governor_ki_Nm_per_rad = 20.0;
+  /// Longitudinal carcass stiffness C_x of one (twin) wheel end: relaxation length
+  /// sigma = C_Fk / C_x (tire.hpp).
+  double tire_longitudinal_stiffness_Npm = 1.5e6;
+  /// Contact-patch length: a friction step (the start of the section) is crossed over it.
+  double tire_contact_length_m = 0.2;
 
   friend bool operator==(const TruckParams&, const TruckParams&) = default;
 

@@ -17,12 +17,15 @@
 // acceleration a_k = dv/dt(t_k) of consecutive plant steps, j_k = (a_k - a_{k-1}) / h, and
 // the integral of j^2 is sum_k j_k^2 h: the exact integral of the squared slope of the
 // piecewise-linear interpolant of a. For an acceleration that is continuous in time (the
-// plant's tire forces lag through the relaxation length, so a has no jumps) this converges
+// plant's tire forces follow the transient slip state, continuous in time, and the friction
+// maps are continuous except at a split-mu section's entry) this converges
 // to (4.4) as h -> 0 with O(h) error; a jump of size da in a would instead contribute
 // da^2 / h and make the number depend on h, which the tests guard against. No sensor noise
 // enters: a is the plant's, not a measured or differentiated speed.
 //
-// When the run ends before all three locks engaged, `synchronized` is false, t_end_s and
+// A run is synchronized when all three locks engaged and the truck did not then stop,
+// stall or fault before the run was due to end (runner.cpp). When the run ends before all
+// three locks engaged, `synchronized` is false, t_end_s and
 // t_sync_s are NaN (null in JSON), and the other window metrics are reported over
 // [t_start, end of run] for diagnosis only (a failure never enters a Pareto front). When
 // the controller never activated, all window metrics are NaN.

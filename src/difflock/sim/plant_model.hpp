@@ -40,6 +40,9 @@ struct PlantTruth {
   std::array<bool, kDiffs> locked{};     ///< true lock state of each dog clutch
   double yaw_moment_Nm = 0.0;            ///< yaw moment of the longitudinal forces (2.2)
   double shock_energy_J = 0.0;           ///< kinetic energy lost in lock engagements, cumulative
+  double engine_speed_rpm = 0.0;         ///< crank speed (>= 0)
+  bool clutch_engaged = true;            ///< AMT friction clutch locked (not slipping, not open)
+  double clutch_slip_radps = 0.0;        ///< crank minus gearbox-input speed
   bool road_end = false;                 ///< the vehicle has passed the end of the modelled road
 };
 

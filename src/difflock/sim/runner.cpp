@@ -33,6 +33,9 @@ std::vector<Column> columns(const std::vector<std::string>& diagnostics) {
   per_wheel("mu_");
   real("yaw_moment");
   real("shock_energy");
+  real("engine_speed_rpm");
+  c.push_back({"clutch_engaged", ColumnKind::flag});
+  real("clutch_slip_radps");
   per_wheel("meas_omega_");
   real("meas_v");
   for (const char* d : kDiffNames)
@@ -91,6 +94,9 @@ void log_row(Trace& trace, const PlantTruth& tr, const control::EcuInput& in,
   w.put_all(tr.mu);
   w.put(tr.yaw_moment_Nm);
   w.put(tr.shock_energy_J);
+  w.put(tr.engine_speed_rpm);
+  w.put(flag(tr.clutch_engaged));
+  w.put(tr.clutch_slip_radps);
   w.put_all(in.wheel_speed_radps);
   w.put(in.speed_mps);
   for (bool b : in.lock_engaged)
@@ -240,7 +246,15 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
 
   result.plant_steps = k;
   m.t_final_s = plant.truth().t_s;
-  m.synchronized = !std::isnan(t_all_locked);
+  // All locks engaged is not enough: a truck that then stops, stalls or faults before the
+  // run was due to end (hold_after_lock_s after the last lock, or duration_s with
+  // end_on_lock off), e.g. one locked by hand from the start that rolls to a stop, did not
+  // get through, so it is not synchronized.
+  const bool failed_after_lock =
+      (m.end == EndReason::stopped || m.end == EndReason::stalled ||
+       m.end == EndReason::plant_fault) &&
+      (!sim.end_on_lock || !(m.t_final_s >= t_all_locked + sim.hold_after_lock_s - 0.5 * h));
+  m.synchronized = !std::isnan(t_all_locked) && !failed_after_lock;
   window.write(m, m.synchronized);
   if (result.timing.ticks > 0) {
     result.timing.mean_s = tick_time_sum / static_cast<double>(result.timing.ticks);

@@ -5,6 +5,16 @@
 // appending a row never allocates. Columns have a kind only for writing: real numbers are
 // written with the shortest text that round-trips (std::to_chars), flags as 0/1, the phase
 // column by name.
+//
+// The closed-loop trace (sim::trace_column_names, runner.cpp), one row per logged plant step,
+// the first row the state at t = 0. True plant signals: t [s], x [m], v [m/s], a [m/s^2],
+// omega_1..4 [rad/s], F_1..4 [N] (|F_i| <= mu_i Fz_i), Fz_1..4 [N], T_e [N m at the
+// transmission output], T_b1..4 [N m, applied, >= 0], lock_ia, lock_iw_front, lock_iw_rear
+// (0/1), mu_1..4, yaw_moment [N m], shock_energy [J, cumulative], engine_speed_rpm (crank),
+// clutch_engaged (0/1: the AMT clutch is locked; 0 while it slips or after the AMT opened it)
+// and clutch_slip_radps (crank minus gearbox-input speed). Then the ECU's view: meas_*,
+// driver_T_e, the controller's diagnostics (est_*, ref_*, ...), its requests req_*, the
+// command cmd_T_e and the supervisor phase.
 
 #include <cstdint>
 #include <iosfwd>

@@ -80,6 +80,9 @@ void TruckWorld::update_truth() noexcept {
     t.locked[i] = (y.locks & bit_[i]) != 0;
   t.yaw_moment_Nm = y.yaw_moment_Nm;
   t.shock_energy_J = y.shock_energy_J;
+  t.engine_speed_rpm = y.engine_speed_rpm;
+  t.clutch_engaged = y.clutch_engaged;
+  t.clutch_slip_radps = y.clutch_slip_radps;
   t.road_end = y.x_m >= setup_.road_end_m;
 }
 
