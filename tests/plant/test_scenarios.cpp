@@ -57,11 +57,12 @@ TEST(SplitMu, AllLockedByHandItClimbs) {
 
 // Measured with the transient-slip tires, stick/slip brakes and the AMT clutch (issue 13),
 // max relative change of v and the wheel speeds at 10 s when h is halved:
-//   split-mu: h = 2 ms 4.2e-4, 1 ms 2.0e-4, 0.5 ms 1.5e-6
-//   gravel:   h = 2 ms 1.3e-3, 1 ms 5.4e-4, 0.5 ms 3.6e-4
+//   split-mu: h = 2 ms 5.6e-5, 1 ms 2.7e-5, 0.5 ms 1.3e-5
+//   gravel:   h = 2 ms 1.7e-3, 1 ms 8.3e-4, 0.5 ms 3.9e-4   (first order: halves with h)
 // (with the force-lag tires before: 4.1e-4 / 2.1e-4 split-mu, 5.7e-4 / 1.2e-4 gravel at
-// 2 / 1 ms). Gravel converges slowly: the friction map varies on the 0.1 m scale, which a
-// wheel crosses in ~25 steps at 15 km/h. h = 1 ms stays the default.
+// 2 / 1 ms). Gravel needs the finer step: its friction map varies on the 0.1 m scale and
+// the relaxation length there is a few cm (sigma = C_Fk / C_x shrinks with mu), so the
+// tire time constant sigma / v is a few ms. h = 1 ms stays the default.
 TEST(Convergence, HalvingTheStepChangesSpeedsByLessThan1e3) {
   for (const char* road : {"split_mu", "gravel"}) {
     double worst = 0.0;

@@ -616,6 +616,7 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   out_.work_tire_J += h * wt;
   out_.work_resistance_J += -h * R * 0.5 * (v_old + v_);
   out_.T_clutch_Nm = Tc;
+  out_.T_governor_Nm = governor_Nm_;
   if (lock_up) {
     // The clutch locks up: crank and gearbox take their common momentum-conserving speed
     // (a plastic impact between nearly equal speeds; the loss is clutch dissipation).

@@ -32,7 +32,7 @@
 // and always sum to m g cos(grade). Actuator torques enter a step as the mean of the actuator
 // outputs at its two ends. Default h = 1 ms, from the step-halving study in
 // tests/plant/test_scenarios.cpp: halving h changes v and every wheel speed at t = 10 s (open loop,
-// PI driver) by 2.0e-4 (split-mu) and 5.4e-4 (gravel) relative.
+// PI driver) by 2.7e-5 (split-mu) and 8.3e-4 (gravel) relative.
 //
 // Friction elements, each with an exact "would this step cross zero?" check inside the
 // step (Karnopp-type stick/slip): a brake opposes the rotation of its wheel, holds it at
@@ -135,6 +135,9 @@ struct PlantOutputs {
   double clutch_slip_radps = 0.0;  ///< crank speed minus i_g x transmission-output speed
   /// Torque the clutch transmits, referred to the transmission output like T_engine_Nm.
   double T_clutch_Nm = 0.0;
+  /// The idle governor's torque request at the transmission output (0 above idle); the
+  /// engine delivers at least this whatever the driver or the ECU request.
+  double T_governor_Nm = 0.0;
   double steer_wheel_speed_radps = 0.0;                    ///< undriven wheels roll at v / r
   LockMask locks = 0;                                      ///< engaged locks
   std::array<double, kMaxDiffs> speed_difference_radps{};  ///< per differential (clutch signal)
