@@ -311,6 +311,45 @@ TEST(Clutch, SlipsAtCapacityAndLocksUpAgain) {
               slipping, locked_after_slip, -p.outputs().work_clutch_J);
 }
 
+TEST(StepPaths, UnrolledSixByFourAndGenericGiveTheSameBits) {
+  // Brakes (stick/slip), a weak clutch (slip and lock-up), the ice entry and the locks.
+  TruckParams weak;
+  weak.clutch_capacity_Nm = 1500.0;
+  for (const char* road : {"split_mu", "gravel"}) {
+    RoadParams rp;
+    rp.type = road;
+    PlantConfig a, b;
+    a.gear = b.gear = std::string(road) == "gravel" ? 6 : 9;
+    b.generic_step = true;
+    Plant pa(weak, Road(rp), a), pb(weak, Road(rp), b);
+    const double v0 = (std::string(road) == "gravel" ? 15.0 : 40.0) / 3.6;
+    pa.init_steady_state(v0);
+    pb.init_steady_state(v0);
+    PlantInput in;
+    in.engine_request_Nm = 5000.0;
+    for (int k = 0; k < 8000; ++k) {
+      in.brake_request_Nm[0] = (k / 500) % 2 == 1 ? 15000.0 : 0.0;
+      in.brake_request_Nm[3] = (k / 700) % 2 == 1 ? 9000.0 : 0.0;
+      in.lock_request = k > 4000 ? 7 : 0;
+      pa.step(in);
+      pb.step(in);
+      const auto& ya = pa.outputs();
+      const auto& yb = pb.outputs();
+      ASSERT_EQ(ya.v_mps, yb.v_mps) << road << " step " << k;
+      ASSERT_EQ(ya.engine_speed_rpm, yb.engine_speed_rpm) << road << " step " << k;
+      ASSERT_EQ(ya.work_clutch_J, yb.work_clutch_J) << road << " step " << k;
+      for (int i = 0; i < 4; ++i) {
+        const auto q = static_cast<std::size_t>(i);
+        ASSERT_EQ(ya.omega_radps[q], yb.omega_radps[q]) << road << " step " << k;
+        ASSERT_EQ(ya.F_N[q], yb.F_N[q]) << road << " step " << k;
+        ASSERT_EQ(ya.T_brake_signed_Nm[q], yb.T_brake_signed_Nm[q]) << road << " step " << k;
+      }
+    }
+    EXPECT_LT(pa.outputs().work_clutch_J, 0.0) << road << ": the clutch slipped";
+    EXPECT_LT(pa.outputs().work_brake_J, 0.0) << road;
+  }
+}
+
 TEST(FirstRow, OutputsAfterInitAreTheRealState) {
   Scenario s;
   Plant p = testing::make_plant(s);

@@ -413,7 +413,7 @@ double Plant::engine_limit_Nm(double omega_out_radps) const noexcept {
 }
 
 PlantStatus Plant::step(const PlantInput& in) noexcept {
-  return fixed_6x4_ ? step_n<7, 4, 3>(in) : step_n<0, 0, 0>(in);
+  return fixed_6x4_ && !cfg_.generic_step ? step_n<7, 4, 3>(in) : step_n<0, 0, 0>(in);
 }
 
 template <int NS>

@@ -98,6 +98,9 @@ struct PlantConfig {
   bool grade_on = true;
   bool rolling_resistance_on = true;
   bool aero_on = true;
+  /// Run the layout-generic step even where the unrolled 6x4 step applies (the tests
+  /// check that both give the same bits).
+  bool generic_step = false;
 };
 
 /// Held inputs of one plant step.
