@@ -135,6 +135,26 @@ TEST(Scenarios, SplitMuSpinsUpWithoutControlAndClimbsLockedByHand) {
   EXPECT_GT(lt.at(l, col("x")), 120.0);  // past the start of the split section
 }
 
+TEST(Scenarios, FirstTraceRowIsTheRealState) {
+  // Row 0 is the steady start itself (issue 13: it used to show mu = 0 under a 6.9 kN
+  // force): the friction under each wheel, forces within it, the engine and clutch state.
+  const sim::RunResult r = run_with("split-mu", {"sim.duration_s=1"});
+  const sim::Trace& tr = r.trace;
+  ASSERT_GT(tr.rows(), 1u);
+  const auto col = [&](const std::string& n) { return static_cast<std::size_t>(tr.column(n)); };
+  EXPECT_EQ(tr.at(0, col("t")), 0.0);
+  for (int i = 1; i <= 4; ++i) {
+    const std::string n = std::to_string(i);
+    EXPECT_EQ(tr.at(0, col("mu_" + n)), 1.0) << "dry approach, MathWorks D";
+    EXPECT_GT(tr.at(0, col("F_" + n)), 0.0);
+    EXPECT_LE(tr.at(0, col("F_" + n)), tr.at(0, col("mu_" + n)) * tr.at(0, col("Fz_" + n)));
+  }
+  EXPECT_NEAR(tr.at(0, col("engine_speed_rpm")), tr.at(1, col("engine_speed_rpm")), 1.0);
+  EXPECT_GT(tr.at(0, col("engine_speed_rpm")), 1000.0);
+  EXPECT_EQ(tr.at(0, col("clutch_engaged")), 1.0);
+  EXPECT_EQ(tr.at(0, col("clutch_slip_radps")), 0.0);
+}
+
 TEST(Scenarios, HandLockRequestsEngageOnlyThroughTheWindow) {
   // The thesis's motivation: requests held from t = 0 without synchronization. The IA
   // difference drifts slowly through the window and its clutch engages after the split
