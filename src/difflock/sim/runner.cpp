@@ -254,7 +254,10 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
       (m.end == EndReason::stopped || m.end == EndReason::stalled ||
        m.end == EndReason::plant_fault) &&
       (!sim.end_on_lock || !(m.t_final_s >= t_all_locked + sim.hold_after_lock_s - 0.5 * h));
-  m.synchronized = !std::isnan(t_all_locked) && !failed_after_lock;
+  // A plant that went non-finite invalidates the run, even after every lock engaged: it is
+  // a numerical failure, never a synchronized result.
+  m.synchronized =
+      !std::isnan(t_all_locked) && !failed_after_lock && m.end != EndReason::plant_fault;
   window.write(m, m.synchronized);
   if (result.timing.ticks > 0) {
     result.timing.mean_s = tick_time_sum / static_cast<double>(result.timing.ticks);
