@@ -137,6 +137,31 @@ TruckParams truck_from_config(const ConfigTable& t) {
                R::closed(0.05, 3.0, "measured truck tire relaxation lengths: 0.2..1.5 m"));
   p.slip_min_speed_mps = t.number("slip_min_speed_mps", d.slip_min_speed_mps,
                                   R::above(0.0, 5.0, "a regularization near standstill"));
+  // AMT clutch and idle governor, tire carcass (issue 13).
+  p.clutch_capacity_Nm =
+      t.number("clutch_capacity_Nm", d.clutch_capacity_Nm,
+               R::closed(500.0, 20000.0, "dry truck clutches: 1.3..1.5 x peak engine torque"));
+  p.clutch_release_rpm = t.number("clutch_release_rpm", d.clutch_release_rpm,
+                                  R::closed(100.0, 1500.0, "an AMT opens near or below idle"));
+  p.clutch_release_time_s =
+      t.number("clutch_release_time_s", d.clutch_release_time_s,
+               R::closed(0.0, 5.0, "pneumatic clutch actuators: 0.1..0.3 s"));
+  p.idle_governor_kp_Nm_per_radps =
+      t.number("idle_governor_kp_Nm_per_radps", d.idle_governor_kp_Nm_per_radps,
+               R::closed(0.0, 1000.0, "crank-speed PI: bandwidth kp / J_crank of a few rad/s"));
+  p.idle_governor_ki_Nm_per_rad =
+      t.number("idle_governor_ki_Nm_per_rad", d.idle_governor_ki_Nm_per_rad,
+               R::closed(0.0, 1000.0, "crank-speed PI: integral zero near the bandwidth"));
+  p.tire_longitudinal_stiffness_Npm =
+      t.number("tire_longitudinal_stiffness_Npm", d.tire_longitudinal_stiffness_Npm,
+               R::closed(1e4, 1e8, "truck tire carcass stiffness: about 1e5..1e7 N/m"));
+  p.tire_contact_length_m =
+      t.number("tire_contact_length_m", d.tire_contact_length_m,
+               R::closed(0.0, 1.0, "truck tire contact patch: 0.15..0.3 m"));
+  if (!(p.clutch_release_rpm <= p.engine_idle_rpm)) {
+    t.fail("clutch_release_rpm",
+           "must be at most engine_idle_rpm (above idle the governor holds the engine)");
+  }
   if (!(p.steer_axle_load_kg < p.mass_kg)) {
     t.fail("steer_axle_load_kg", "must be less than mass_kg");
   }
@@ -187,6 +212,13 @@ void to_config(const TruckParams& p, toml::table& o) {
   o.insert_or_assign("gravity_mps2", p.gravity_mps2);
   o.insert_or_assign("relaxation_length_m", p.relaxation_length_m);
   o.insert_or_assign("slip_min_speed_mps", p.slip_min_speed_mps);
+  o.insert_or_assign("clutch_capacity_Nm", p.clutch_capacity_Nm);
+  o.insert_or_assign("clutch_release_rpm", p.clutch_release_rpm);
+  o.insert_or_assign("clutch_release_time_s", p.clutch_release_time_s);
+  o.insert_or_assign("idle_governor_kp_Nm_per_radps", p.idle_governor_kp_Nm_per_radps);
+  o.insert_or_assign("idle_governor_ki_Nm_per_rad", p.idle_governor_ki_Nm_per_rad);
+  o.insert_or_assign("tire_longitudinal_stiffness_Npm", p.tire_longitudinal_stiffness_Npm);
+  o.insert_or_assign("tire_contact_length_m", p.tire_contact_length_m);
 }
 
 }  // namespace difflock::plant
