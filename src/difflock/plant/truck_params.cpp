@@ -143,9 +143,8 @@ TruckParams truck_from_config(const ConfigTable& t) {
                R::closed(500.0, 20000.0, "dry truck clutches: 1.3..1.5 x peak engine torque"));
   p.clutch_release_rpm = t.number("clutch_release_rpm", d.clutch_release_rpm,
                                   R::closed(100.0, 1500.0, "an AMT opens near or below idle"));
-  p.clutch_release_time_s =
-      t.number("clutch_release_time_s", d.clutch_release_time_s,
-               R::closed(0.0, 5.0, "pneumatic clutch actuators: 0.1..0.3 s"));
+  p.clutch_release_time_s = t.number("clutch_release_time_s", d.clutch_release_time_s,
+                                     R::closed(0.0, 5.0, "pneumatic clutch actuators: 0.1..0.3 s"));
   p.idle_governor_kp_Nm_per_radps =
       t.number("idle_governor_kp_Nm_per_radps", d.idle_governor_kp_Nm_per_radps,
                R::closed(0.0, 1000.0, "crank-speed PI: bandwidth kp / J_crank of a few rad/s"));
@@ -155,9 +154,8 @@ TruckParams truck_from_config(const ConfigTable& t) {
   p.tire_longitudinal_stiffness_Npm =
       t.number("tire_longitudinal_stiffness_Npm", d.tire_longitudinal_stiffness_Npm,
                R::closed(1e4, 1e8, "truck tire carcass stiffness: about 1e5..1e7 N/m"));
-  p.tire_contact_length_m =
-      t.number("tire_contact_length_m", d.tire_contact_length_m,
-               R::closed(0.0, 1.0, "truck tire contact patch: 0.15..0.3 m"));
+  p.tire_contact_length_m = t.number("tire_contact_length_m", d.tire_contact_length_m,
+                                     R::closed(0.0, 1.0, "truck tire contact patch: 0.15..0.3 m"));
   if (!(p.clutch_release_rpm <= p.engine_idle_rpm)) {
     t.fail("clutch_release_rpm",
            "must be at most engine_idle_rpm (above idle the governor holds the engine)");
