@@ -4,11 +4,7 @@
 
 namespace difflock {
 
-namespace {
-
-/// `text` on one line: control characters escaped (\xNN), cut after `max_chars` (keys and
-/// file names come from the user and may hold anything a quoted TOML key can).
-std::string one_line(std::string_view text, std::size_t max_chars) {
+std::string escaped_excerpt(std::string_view text, std::size_t max_chars, ExcerptBytes bytes) {
   std::string out;
   for (const char c : text) {
     if (out.size() >= max_chars) {
@@ -16,7 +12,8 @@ std::string one_line(std::string_view text, std::size_t max_chars) {
       break;
     }
     const auto u = static_cast<unsigned char>(c);
-    if (u < 0x20 || u == 0x7f) {
+    const bool escape = u < 0x20 || u == 0x7f || (bytes == ExcerptBytes::ascii_only && u > 0x7f);
+    if (escape) {
       static const char* const hex = "0123456789abcdef";
       out += "\\x";
       out += hex[u >> 4];
@@ -28,6 +25,10 @@ std::string one_line(std::string_view text, std::size_t max_chars) {
   return out;
 }
 
+namespace {
+std::string one_line(std::string_view text, std::size_t max_chars) {
+  return escaped_excerpt(text, max_chars, ExcerptBytes::keep_utf8);
+}
 }  // namespace
 
 std::string format_input_error(const InputLocation& where, const std::string& problem) {

@@ -7,6 +7,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace difflock {
 
@@ -34,5 +35,14 @@ class InputError : public std::runtime_error {
 
 /// Formats a location and a problem the way InputError::what() does.
 std::string format_input_error(const InputLocation& where, const std::string& problem);
+
+/// Which bytes escaped_excerpt() writes as \xNN besides the control characters.
+enum class ExcerptBytes { keep_utf8, ascii_only };
+
+/// `text` for a one-line message: control characters (and, with ascii_only, every byte
+/// outside printable ASCII, for content that may be binary) escaped as \xNN, cut after
+/// `max_chars` output characters with "...". Keys, file names and file contents come from
+/// the user and may hold anything.
+std::string escaped_excerpt(std::string_view text, std::size_t max_chars, ExcerptBytes bytes);
 
 }  // namespace difflock

@@ -145,25 +145,6 @@ std::string fnv1a_hex(std::string_view bytes) {
   return buf;
 }
 
-std::string printable_excerpt(std::string_view text, std::size_t max_chars) {
-  std::string out;
-  for (const char c : text) {
-    if (out.size() >= max_chars) {
-      out += "...";
-      break;
-    }
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7f) {
-      out += c;
-    } else {
-      char esc[8];
-      std::snprintf(esc, sizeof esc, "\\x%02x", u);
-      out += esc;
-    }
-  }
-  return out;
-}
-
 }  // namespace
 
 std::string load_friction_csv(const std::filesystem::path& file, FrictionMap& left,
@@ -200,7 +181,7 @@ std::string load_friction_csv(const std::filesystem::path& file, FrictionMap& le
       if (h != "distance_m,mu_left,mu_right") {
         throw InputError({name, line_no, ""},
                          "expected the header 'distance_m,mu_left,mu_right', got '" +
-                             printable_excerpt(line, 60) + "'");
+                             escaped_excerpt(line, 60, ExcerptBytes::ascii_only) + "'");
       }
       continue;
     }
@@ -222,8 +203,9 @@ std::string load_friction_csv(const std::filesystem::path& file, FrictionMap& le
         if (cell.find_first_not_of(" \t", used) != std::string::npos)
           throw std::invalid_argument("");
       } catch (const std::exception&) {
-        throw InputError({name, line_no, cols[c]},
-                         "expected a number, got '" + printable_excerpt(cell, 40) + "'");
+        throw InputError(
+            {name, line_no, cols[c]},
+            "expected a number, got '" + escaped_excerpt(cell, 40, ExcerptBytes::ascii_only) + "'");
       }
       if (!std::isfinite(v[c])) throw InputError({name, line_no, cols[c]}, "must be finite");
       // A distance beyond a million km is a typo; bounding it also keeps d + 1 m (the
