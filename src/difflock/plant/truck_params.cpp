@@ -118,8 +118,13 @@ TruckParams truck_from_config(const ConfigTable& t) {
       t.number("brake_lag_s", d.brake_lag_s, R::closed(0.0, 1.0, "air brakes: 0.02..0.3 s"));
   p.brake_rate_limit_Nm_per_s = t.number("brake_rate_limit_Nm_per_s", d.brake_rate_limit_Nm_per_s,
                                          R::above(0.0, 1e8, "full capacity in no less than 1 ms"));
-  p.brake_zero_speed_radps = t.number("brake_zero_speed_radps", d.brake_zero_speed_radps,
-                                      R::above(0.0, 10.0, "a creep speed: 10 rad/s is 18 km/h"));
+  // Keys of the plant before issue 13 that no longer have a meaning: refused with the reason
+  // rather than read and ignored, so a user's setting is never silently without effect.
+  if (t.has("brake_zero_speed_radps")) {
+    t.fail("brake_zero_speed_radps",
+           "no longer exists: the brakes are stick/slip friction and hold a wheel at rest "
+           "(remove the key)");
+  }
   p.rolling_resistance_paved =
       t.number("rolling_resistance_paved", d.rolling_resistance_paved,
                R::closed(0.0, 0.05, "ISO 28580 truck tires: 0.004..0.012"));
@@ -132,9 +137,11 @@ TruckParams truck_from_config(const ConfigTable& t) {
                                  R::closed(0.0, 1.6, "1.225 at sea level, 1.5 at -40 C"));
   p.gravity_mps2 = t.number("gravity_mps2", d.gravity_mps2,
                             R::closed(9.7, 9.9, "9.78 at the equator, 9.83 at the poles"));
-  p.relaxation_length_m =
-      t.number("relaxation_length_m", d.relaxation_length_m,
-               R::closed(0.05, 3.0, "measured truck tire relaxation lengths: 0.2..1.5 m"));
+  if (t.has("relaxation_length_m")) {
+    t.fail("relaxation_length_m",
+           "no longer exists: the relaxation length is C_Fk / tire_longitudinal_stiffness_Npm "
+           "(tire.hpp); set that key instead");
+  }
   p.slip_min_speed_mps = t.number("slip_min_speed_mps", d.slip_min_speed_mps,
                                   R::above(0.0, 5.0, "a regularization near standstill"));
   // AMT clutch and idle governor, tire carcass (issue 13).
@@ -202,13 +209,11 @@ void to_config(const TruckParams& p, toml::table& o) {
   o.insert_or_assign("brake_dead_time_s", p.brake_dead_time_s);
   o.insert_or_assign("brake_lag_s", p.brake_lag_s);
   o.insert_or_assign("brake_rate_limit_Nm_per_s", p.brake_rate_limit_Nm_per_s);
-  o.insert_or_assign("brake_zero_speed_radps", p.brake_zero_speed_radps);
   o.insert_or_assign("rolling_resistance_paved", p.rolling_resistance_paved);
   o.insert_or_assign("rolling_resistance_gravel", p.rolling_resistance_gravel);
   o.insert_or_assign("drag_area_m2", p.drag_area_m2);
   o.insert_or_assign("air_density_kgpm3", p.air_density_kgpm3);
   o.insert_or_assign("gravity_mps2", p.gravity_mps2);
-  o.insert_or_assign("relaxation_length_m", p.relaxation_length_m);
   o.insert_or_assign("slip_min_speed_mps", p.slip_min_speed_mps);
   o.insert_or_assign("clutch_capacity_Nm", p.clutch_capacity_Nm);
   o.insert_or_assign("clutch_release_rpm", p.clutch_release_rpm);

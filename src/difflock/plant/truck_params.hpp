@@ -51,9 +51,6 @@ struct TruckParams {
   double brake_dead_time_s = 0.010;
   double brake_lag_s = 0.030;
   double brake_rate_limit_Nm_per_s = 200000.0;
-  /// Obsolete since the brakes are stick/slip friction (Plant): read so that older
-  /// configurations still load, no effect on the plant.
-  double brake_zero_speed_radps = 0.5;
 
   // Resistances.
   double rolling_resistance_paved = 0.007;
@@ -63,9 +60,6 @@ struct TruckParams {
   double gravity_mps2 = 9.81;
 
   // Tires.
-  /// Obsolete: the relaxation length is now C_Fk / tire_longitudinal_stiffness_Npm
-  /// (tire.hpp); read so that older configurations still load, no effect on the plant.
-  double relaxation_length_m = 0.6;
   double slip_min_speed_mps = 0.5;  ///< v_min of the slip and relaxation regularization
 
   // AMT friction clutch and idle governor (issue 13; sources in configs/truck.toml).
