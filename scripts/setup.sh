@@ -13,6 +13,8 @@ packages=(
   zlib1g-dev unzip
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-matplotlib
+  python3-dev pybind11-dev python3-pytest python3-distributed python3-dask python3-pandas
+  libmatio-dev
   clang-format
   chromium
   clang-14 libclang-rt-14-dev lld
