@@ -51,6 +51,9 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # the FMU's zip archive (difflock export-fmu)
+# trace.mat (difflock::trace_mat): Debian's libmatio-dev ships a pkg-config file only.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
 
 # difflock::ecu, the run-time core: what runs on the ECU every tick (estimator update,
 # supervisor, LQR/MPC/SMC steps, box QP, actuator monitor, Ecu::tick). Its sources may

@@ -10,10 +10,12 @@
 #include <string>
 
 #include "difflock/common/output_dir.hpp"
+#include "difflock/sim/trace_mat.hpp"
 
 namespace CLI {
 class App;
-}
+class Option;
+}  // namespace CLI
 
 namespace difflock::cli {
 
@@ -33,6 +35,10 @@ inline OutputRequest output_request(const std::string& command, bool force) {
 
 /// Declares `--force` on a command that writes `--out` (the same text everywhere).
 void add_force_flag(CLI::App& cmd, bool& force);
+
+/// Declares `--trace-format csv|mat` (trace.csv or trace.mat, difflock/sim/trace_mat.hpp) on
+/// `simulate` and `sweep`; any other value is a parse error (one line, status 2).
+CLI::Option* add_trace_format_option(CLI::App& cmd, sim::TraceFormat& format);
 
 // One registration function per subcommand file; main.cpp calls each of them.
 void add_analyze(CLI::App& app, Action& action);

@@ -126,6 +126,21 @@ void add_force_flag(CLI::App& cmd, bool& force) {
                "directory, or the current directory or one above it)");
 }
 
+CLI::Option* add_trace_format_option(CLI::App& cmd, sim::TraceFormat& format) {
+  // A string checked by IsMember, not an enum: CLI11 would print the enum's uint8_t value
+  // as a character in its message.
+  return cmd
+      .add_option_function<std::string>(
+          "--trace-format",
+          [&format](const std::string& s) {
+            format = s == "mat" ? sim::TraceFormat::mat : sim::TraceFormat::csv;
+          },
+          "trace.csv (csv, the default) or trace.mat, a MATLAB MAT v5 file with one variable "
+          "per column and the metrics as a struct (mat)")
+      ->check(CLI::IsMember({"csv", "mat"}))
+      ->default_str("csv");
+}
+
 }  // namespace difflock::cli
 
 int main(int argc, char** argv) {

@@ -1,6 +1,6 @@
-// `difflock simulate`: one closed-loop run -> DIR/trace.csv, DIR/metrics.json,
-// DIR/config.toml (fully resolved: `difflock simulate --scenario DIR/config.toml` reruns it
-// bit for bit). DESIGN.md section 6.
+// `difflock simulate`: one closed-loop run -> DIR/trace.csv (or trace.mat with
+// --trace-format mat), DIR/metrics.json, DIR/config.toml (fully resolved: `difflock simulate
+// --scenario DIR/config.toml` reruns it bit for bit). DESIGN.md section 6.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -18,6 +18,7 @@
 #include "difflock/common/output_dir.hpp"
 #include "difflock/sim/scenario.hpp"
 #include "difflock/sim/simulation.hpp"
+#include "difflock/sim/trace_mat.hpp"
 
 namespace difflock::cli {
 namespace {
@@ -29,6 +30,7 @@ struct SimulateOptions {
   std::vector<std::string> sets;
   std::string out;
   bool no_trace = false;
+  sim::TraceFormat trace_format = sim::TraceFormat::csv;
   bool force = false;
 };
 
@@ -51,16 +53,20 @@ int simulate(const SimulateOptions& o) {
 
   // Only now that the run is complete does anything touch the disk.
   StagedOutputDir out(o.out, output_request("simulate", o.force));
-  if (!o.no_trace) {
-    std::ostringstream csv;
-    r.trace.write_csv(csv);
-    write_file_atomically(out.file("trace.csv"), csv.str());
-  }
   nlohmann::json metrics = sim::to_json(r.metrics);
   // Wall-clock measurements: not reproducible, kept apart from the metrics proper.
   metrics["timing"] = {{"controller_step_mean_s", r.timing.mean_s},
                        {"controller_step_max_s", r.timing.max_s},
                        {"ecu_ticks", r.timing.ticks}};
+  if (!o.no_trace) {
+    if (o.trace_format == sim::TraceFormat::mat) {
+      sim::write_trace_mat(out.file("trace.mat"), r.trace, metrics);
+    } else {
+      std::ostringstream csv;
+      r.trace.write_csv(csv);
+      write_file_atomically(out.file("trace.csv"), csv.str());
+    }
+  }
   write_file_atomically(out.file("metrics.json"), metrics.dump(2) + "\n");
   write_file_atomically(out.file("config.toml"),
                         "# difflock simulate: fully resolved configuration; rerun with\n"
@@ -99,7 +105,9 @@ void add_simulate(CLI::App& app, Action& action) {
   cmd->add_option("--set", o->sets, "override a configuration key: KEY=VALUE (repeatable)");
   cmd->add_option("--out", o->out, "output directory (trace.csv, metrics.json, config.toml)")
       ->required();
-  cmd->add_flag("--no-trace", o->no_trace, "write metrics.json and config.toml only");
+  auto* no_trace =
+      cmd->add_flag("--no-trace", o->no_trace, "write metrics.json and config.toml only");
+  add_trace_format_option(*cmd, o->trace_format)->excludes(no_trace);
   add_force_flag(*cmd, o->force);
   cmd->callback([o, &action] { action = [o] { return simulate(*o); }; });
 }

@@ -1,5 +1,6 @@
 // `difflock sweep`: one controller over a tuning grid on one scenario -> DIR/runs.csv,
-// DIR/pareto.csv (DESIGN.md section 6), and with --traces one trace directory per run.
+// DIR/pareto.csv (DESIGN.md section 6), and with --traces one trace directory per run
+// (trace.csv, or trace.mat with --trace-format mat).
 //
 // Ctrl-C: the runs in flight finish, nothing of DIR is replaced (a previous complete
 // runs.csv stays as it was), and the completed runs are written to DIR/runs.partial.csv.
@@ -32,6 +33,7 @@ struct SweepOptions {
   std::vector<std::string> sets;
   unsigned jobs = 0;
   bool traces = false;
+  sim::TraceFormat trace_format = sim::TraceFormat::csv;
   std::string out;
   bool force = false;
 };
@@ -70,9 +72,9 @@ int sweep(const SweepOptions& o) {
     // a key wins, in the run and in runs.csv, which records the value actually used).
     study::Overrides ov = tunings[i];
     ov.insert(ov.end(), fixed.begin(), fixed.end());
-    specs.push_back({o.scenario + "/" + o.controller + "/" + index3(i), o.scenario, o.controller,
-                     std::move(ov),
-                     o.traces ? out.file("traces/" + index3(i)) : std::filesystem::path()});
+    specs.push_back(
+        {o.scenario + "/" + o.controller + "/" + index3(i), o.scenario, o.controller, std::move(ov),
+         o.traces ? out.file("traces/" + index3(i)) : std::filesystem::path(), o.trace_format});
   }
   const auto run = study::simulator_run_function();
   // Bad keys or values would fail every run alike: find out before starting the pool. The
@@ -157,8 +159,10 @@ void add_sweep(CLI::App& app, Action& action) {
       "configuration override for every run: KEY=VALUE (repeatable; wins over the grid's "
       "[fixed], refused for a swept key)");
   cmd->add_option("--jobs,-j", o->jobs, "worker threads (default: all cores)");
-  cmd->add_flag("--traces", o->traces,
-                "also write traces/NNN/{trace.csv,metrics.json,config.toml} per run");
+  auto* traces =
+      cmd->add_flag("--traces", o->traces,
+                    "also write traces/NNN/{trace.csv|trace.mat,metrics.json,config.toml} per run");
+  add_trace_format_option(*cmd, o->trace_format)->needs(traces);
   cmd->add_option("--out", o->out, "output directory")->required();
   add_force_flag(*cmd, o->force);
   cmd->callback([o, &action] { action = [o] { return sweep(*o); }; });

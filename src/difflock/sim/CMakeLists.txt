@@ -28,3 +28,10 @@ difflock_add_module(NAME sim SOURCES ${_sim_sources} DEPS ${_sim_deps})
 if(_sim_with_control)
   target_compile_definitions(difflock_sim PUBLIC DIFFLOCK_SIM_WITH_CONTROL=1)
 endif()
+
+# difflock::trace_mat: the trace and metrics as a MAT v5 file (trace_mat.hpp), through Debian's
+# libmatio (required: scripts/setup.sh installs libmatio-dev; found in the top CMakeLists).
+# A module of its own so that only what writes trace.mat links libmatio and its HDF5.
+difflock_add_module(NAME trace_mat NO_HEADERS SOURCES trace_mat.cpp
+                    DEPS difflock::sim nlohmann_json::nlohmann_json)
+target_link_libraries(difflock_trace_mat PRIVATE PkgConfig::MATIO)

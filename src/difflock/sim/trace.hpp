@@ -47,6 +47,8 @@ class Trace {
   std::size_t rows() const noexcept { return rows_; }
   std::size_t capacity_rows() const noexcept { return capacity_; }
   const std::vector<std::string>& names() const noexcept { return names_; }
+  /// How column `col` is written (real, 0/1 flag, phase name).
+  ColumnKind kind(std::size_t col) const noexcept { return kinds_[col]; }
   /// Index of a column, or -1.
   int column(std::string_view name) const noexcept;
   double at(std::size_t row, std::size_t col) const noexcept { return data_[row * cols() + col]; }

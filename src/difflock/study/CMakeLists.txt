@@ -31,4 +31,4 @@ ${_entries}  };
 
 difflock_add_module(NAME study
   SOURCES pareto.cpp grid.cpp bandwidth.cpp thread_pool.cpp sweep.cpp study.cpp sim_run.cpp ${_generated}
-  DEPS difflock::common difflock::control difflock::estimation difflock::driveline difflock::plant difflock::sim tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)
+  DEPS difflock::common difflock::control difflock::estimation difflock::driveline difflock::plant difflock::sim difflock::trace_mat tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)

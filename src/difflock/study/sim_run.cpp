@@ -7,6 +7,7 @@
 #include "difflock/sim/metrics.hpp"
 #include "difflock/sim/scenario.hpp"
 #include "difflock/sim/simulation.hpp"
+#include "difflock/sim/trace_mat.hpp"
 
 namespace difflock::study {
 
@@ -42,9 +43,13 @@ RunFunction simulator_run_function() {
     nlohmann::json metrics = sim::to_json(r.metrics);
     if (trace) {
       std::filesystem::create_directories(spec.trace_dir);
-      std::ostringstream csv;
-      r.trace.write_csv(csv);
-      write_file_atomically(spec.trace_dir / "trace.csv", csv.str());
+      if (spec.trace_format == sim::TraceFormat::mat) {
+        sim::write_trace_mat(spec.trace_dir / "trace.mat", r.trace, metrics);
+      } else {
+        std::ostringstream csv;
+        r.trace.write_csv(csv);
+        write_file_atomically(spec.trace_dir / "trace.csv", csv.str());
+      }
       write_file_atomically(spec.trace_dir / "metrics.json", metrics.dump(2) + "\n");
       write_file_atomically(
           spec.trace_dir / "config.toml",

@@ -7,8 +7,9 @@
 //   prepare(); run().
 // metrics are sim::to_json(metrics) only: the wall-clock controller timing that simulate
 // adds under "timing" is not reproducible and never enters runs.csv.
-// With spec.trace_dir set, trace.csv, metrics.json and config.toml are written there (the
-// same three files simulate writes; the directory is created).
+// With spec.trace_dir set, trace.csv (trace.mat with spec.trace_format mat), metrics.json and
+// config.toml are written there (the same three files simulate writes; the directory is
+// created).
 
 #include "difflock/study/sweep.hpp"
 

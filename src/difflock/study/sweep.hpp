@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "difflock/sim/trace_mat.hpp"
 #include "difflock/study/grid.hpp"
 
 namespace difflock::study {
@@ -31,6 +32,8 @@ struct RunSpec {
   Overrides overrides;              ///< `--set` overrides, all written as columns of runs.csv
   std::filesystem::path trace_dir;  ///< when not empty, the run also writes trace.csv,
                                     ///< metrics.json and config.toml there
+  sim::TraceFormat trace_format = sim::TraceFormat::csv;  ///< trace.csv, or trace.mat
+                                                          ///< (sim/trace_mat.hpp)
 };
 
 /// Performs one run; must be safe to call from several threads at once and deterministic.
