@@ -1,4 +1,4 @@
-"""Each findings rule of python/difflock_findings.py on synthetic runs whose verdict is
+"""Each findings rule of python/difflock/plot/findings_rules.py on synthetic runs whose verdict is
 known: one data set where the thesis's claim is true by construction (the rule must say
 "holds") and one where it is false (the rule must say "does not hold"). A rule that cannot
 fail is a defect, so every rule has both.
@@ -17,7 +17,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-import difflock_findings as F  # noqa: E402
+from difflock.plot import findings_rules as F  # noqa: E402
 
 
 def run(t_sync=1.0, v_loss=0.3, jerk=2.0, brake=4000.0, engine=8000.0, peak=5000.0, ok=True):

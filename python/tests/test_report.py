@@ -1,12 +1,17 @@
-"""Tests of python/difflock_report.py on a synthetic study directory (a test fixture).
+"""Tests of the study report (difflock.plot, entry python/difflock_report.py) and of
+difflock.plot.trace/tradeoffs on a synthetic study directory (a test fixture).
 
-Run: /usr/bin/python3 -m unittest discover -s python/tests   (CTest runs it as report_python)
-The Chromium test runs when Debian's chromium is installed (scripts/setup.sh installs it);
-set DIFFLOCK_REQUIRE_CHROMIUM=1 to make its absence a failure instead of a skip.
+Run: /usr/bin/python3 -m unittest discover -s python/tests
+CTest splits them so that they run in parallel on one report drawn once (report_fixture.py):
+report_python (ReportTest and the rest), report_workers (WorkersTest), report_chromium
+(ChromiumTest). The Chromium test runs when Debian's chromium is installed
+(scripts/setup.sh installs it); set DIFFLOCK_REQUIRE_CHROMIUM=1 to make its absence a
+failure instead of a skip.
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import random
@@ -15,6 +20,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import types
 import unittest
 from pathlib import Path
 
@@ -22,7 +28,16 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
-import difflock_report as rep  # noqa: E402
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import numpy as np  # noqa: E402
+
+import difflock.plot  # noqa: E402
+from difflock.plot import _common as C  # noqa: E402
+from difflock.plot import departures, estimator, findings  # noqa: E402
+from difflock.plot import report as rep  # noqa: E402
+from report_fixture import fixture  # noqa: E402
 from synthetic_study import write_synthetic_study  # noqa: E402
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -36,16 +51,19 @@ def chromium() -> str | None:
     return None
 
 
+def _fixture():
+    """(study, report.html, figures, findings) of the shared fixture, as make_report
+    returned them (the figures and findings rebuilt from fixture.json)."""
+    rec = fixture()
+    figs = [C.Figure(**dict(f, path=Path(f["path"]) if f["path"] else None)) for f in rec["figures"]]
+    finds = [findings.Finding(**f) for f in rec["findings"]]
+    return Path(rec["study"]), Path(rec["html"]), figs, finds
+
+
 class ReportTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.TemporaryDirectory(prefix="difflock_report_test_")
-        cls.study = write_synthetic_study(Path(cls.tmp.name) / "study")
-        cls.html, cls.figures, cls.findings = rep.make_report(cls.study)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.tmp.cleanup()
+        cls.study, cls.html, cls.figures, cls.findings = _fixture()
 
     def test_every_figure_made_and_png_non_empty(self):
         missing = [(f.name, f.missing) for f in self.figures if f.path is None]
@@ -59,14 +77,14 @@ class ReportTest(unittest.TestCase):
     def test_verdicts_follow_the_data(self):
         # The fixture is built so that these claims hold (synthetic_study.py).
         v = {f.claim: f.verdict for f in self.findings if f.variant == "study grids, extensions on"}
-        self.assertEqual(v[rep.CLAIMS["mpc_fastest_split"]], "holds")
-        self.assertEqual(v[rep.CLAIMS["lqr_worse_gravel"]], "holds")
-        self.assertEqual(v[rep.CLAIMS["zero_more_loss_split"]], "holds")
-        self.assertEqual(v[rep.CLAIMS["driver_hold_brake_gravel"]], "holds")
-        self.assertEqual(v[rep.CLAIMS["limit_only_well"]], "holds")
-        self.assertEqual(v[rep.CLAIMS["mpc_peak_brake_gravel"]], "holds")
+        self.assertEqual(v[findings.CLAIMS["mpc_fastest_split"]], "holds")
+        self.assertEqual(v[findings.CLAIMS["lqr_worse_gravel"]], "holds")
+        self.assertEqual(v[findings.CLAIMS["zero_more_loss_split"]], "holds")
+        self.assertEqual(v[findings.CLAIMS["driver_hold_brake_gravel"]], "holds")
+        self.assertEqual(v[findings.CLAIMS["limit_only_well"]], "holds")
+        self.assertEqual(v[findings.CLAIMS["mpc_peak_brake_gravel"]], "holds")
         # The fixture makes brake and engine impulse proportional to t_sync: no trade-off.
-        self.assertEqual(v[rep.CLAIMS["no_tradeoff"]], "holds")
+        self.assertEqual(v[findings.CLAIMS["no_tradeoff"]], "holds")
         for f in self.findings:
             self.assertTrue(f.quote, f.claim)  # every rule quotes the thesis
         text = self.html.read_text()
@@ -75,7 +93,7 @@ class ReportTest(unittest.TestCase):
     def test_verdict_can_fail(self):
         with tempfile.TemporaryDirectory() as d:
             study = write_synthetic_study(Path(d) / "s", mpc_fastest=False)
-            f = [x for x in rep.findings_for(study) if x.claim == rep.CLAIMS["mpc_fastest_split"]][0]
+            f = [x for x in findings.findings_for(study) if x.claim == findings.CLAIMS["mpc_fastest_split"]][0]
             self.assertEqual(f.verdict, "does not hold")
             self.assertIn("t_sync LQR/MPC", f.measured)
 
@@ -92,7 +110,7 @@ class ReportTest(unittest.TestCase):
                 c[qi] = "9000"  # above the driver's 8000 N m
                 out.append(",".join(c))
             p.write_text("\n".join(out) + "\n")
-            f = [x for x in rep.findings_for(study) if x.claim == rep.CLAIMS["limit_only_well"]][0]
+            f = [x for x in findings.findings_for(study) if x.claim == findings.CLAIMS["limit_only_well"]][0]
             self.assertEqual(f.verdict, "does not hold")
             self.assertIn("= 1000 N m", f.measured)
 
@@ -112,7 +130,7 @@ class ReportTest(unittest.TestCase):
                 tr = [sum(f) / 4, (f[0] + f[1]) / 2 - (f[2] + f[3]) / 2, f[0] - f[1], f[2] - f[3]]
                 out.append(",".join([c[i] for i in keep] + [repr(x) for x in tr] + ["1" if k > 200 else "0"]))
             p.write_text("\n".join(out) + "\n")
-            notes = rep.fig_estimator(study, Path(d) / "est.png")
+            notes = estimator.fig_estimator(study, Path(d) / "est.png")
             self.assertEqual(len(notes), 4, notes)
             self.assertTrue((Path(d) / "est.png").stat().st_size > 5000)
             # Window 2.0-4.5 s (activation to the last lock); the IA estimate is dropped once
@@ -124,7 +142,7 @@ class ReportTest(unittest.TestCase):
         with tempfile.TemporaryDirectory() as d:
             study = write_synthetic_study(Path(d) / "s")
             p = study / "sweeps" / "split_mu" / "smc" / "runs.csv"
-            rows = rep.load_runs(p)
+            rows = difflock.plot.load_runs(p)
             text = p.read_text().splitlines()
             header = text[0].split(",")
             ti, bi = header.index("t_sync_s"), header.index("brake_impulse_Nms")
@@ -136,7 +154,7 @@ class ReportTest(unittest.TestCase):
                 out.append(",".join(c))
             p.write_text("\n".join(out) + "\n")
             self.assertEqual(len(rows), 125)
-            f = [x for x in rep.findings_for(study) if x.claim == rep.CLAIMS["no_tradeoff"]][0]
+            f = [x for x in findings.findings_for(study) if x.claim == findings.CLAIMS["no_tradeoff"]][0]
             self.assertEqual(f.verdict, "does not hold")
             self.assertIn("SMC/split_mu/brake_impulse_Nms", f.measured)
 
@@ -157,7 +175,7 @@ class ReportTest(unittest.TestCase):
                 "description": "phi", "pairs": [{"road": "gravel", "controller": "smc",
                                                  "without": "reproduction/printed/sweeps/gravel/smc",
                                                  "with": "departures/smc_boundary_layer/gravel/smc"}]}]}))
-            t = rep.departures_table(study)
+            t = departures.departures_table(study)
             self.assertEqual(len(t), 1)
             self.assertEqual(t[0]["option"], "smc.phi_radps")
             self.assertEqual(t[0]["without"][:3], (3, 4, 2.0))
@@ -174,35 +192,6 @@ class ReportTest(unittest.TestCase):
             self.assertIn("Missing figures", text)
             self.assertIn("no data", text)
 
-    def test_figures_do_not_depend_on_the_number_of_workers(self):
-        # setUpClass drew them with the default worker count; here one after the other.
-        with tempfile.TemporaryDirectory() as d:
-            study = write_synthetic_study(Path(d) / "s")
-            old = os.environ.get("DIFFLOCK_REPORT_JOBS")
-            os.environ["DIFFLOCK_REPORT_JOBS"] = "1"
-            try:
-                _, figures, _ = rep.make_report(study)
-            finally:
-                if old is None:
-                    del os.environ["DIFFLOCK_REPORT_JOBS"]
-                else:
-                    os.environ["DIFFLOCK_REPORT_JOBS"] = old
-            parallel = {f.name: f for f in self.figures}
-            for f in figures:
-                self.assertEqual(f.notes, parallel[f.name].notes, f.name)
-                self.assertEqual(f.path.read_bytes(), parallel[f.name].path.read_bytes(), f.name)
-
-    def test_partial_study(self):
-        with tempfile.TemporaryDirectory() as d:
-            study = write_synthetic_study(Path(d) / "s")
-            shutil.rmtree(study / "engine_modes")
-            (study / "coupling.json").unlink()
-            _, figures, findings = rep.make_report(study)
-            gone = {f.name for f in figures if f.path is None}
-            self.assertEqual(gone, {"fig2_10_coupling", "fig5_7_engine_modes"})
-            nodata = {f.claim for f in findings if f.verdict == "no data"}
-            self.assertIn(rep.CLAIMS["zero_more_loss_split"], nodata)
-
     def test_pareto_matches_brute_force(self):
         rng = random.Random(5)
         for _ in range(300):
@@ -210,12 +199,106 @@ class ReportTest(unittest.TestCase):
             pts = [(rng.randint(0, 6) * 0.5, rng.randint(0, 6) * 0.25) for _ in range(n)]
             brute = [i for i, p in enumerate(pts)
                      if not any(q[0] <= p[0] and q[1] <= p[1] and q != p for q in pts)]
-            self.assertEqual(sorted(rep.pareto_2d(pts)), brute)
+            self.assertEqual(sorted(C.pareto_2d(pts)), brute)
 
     def test_html_embeds_every_figure(self):
         text = self.html.read_text()
         self.assertEqual(len(re.findall(r'<img class="figure"', text)), 13)
         self.assertNotIn('src="figures/', text)  # self-contained
+
+    def test_api_trace_draws_the_study_figure(self):
+        # difflock.plot.trace on a run directory draws Fig. 5.2 exactly as the report does.
+        with tempfile.TemporaryDirectory() as d:
+            run = self.study / "representative" / "split_mu" / "lqr"
+            out = Path(d) / "t.png"
+            fig = difflock.plot.trace(run, title="LQR on the split-friction uphill road", out=out)
+            self.assertEqual(out.read_bytes(), (self.study / "figures" / "fig5_2_lqr_split_mu.png").read_bytes())
+            # The same run as a Result-like object (numpy columns, config text) draws the same data.
+            tr = difflock.plot.load_trace(run / "trace.csv")
+            result = types.SimpleNamespace(
+                trace={k: np.asarray(v) for k, v in tr.items()},
+                metrics=json.loads((run / "metrics.json").read_text()),
+                config=(run / "config.toml").read_text())
+            fig2 = difflock.plot.trace(result)
+            self.assertEqual(len(fig.axes), len(fig2.axes))
+            for a, b in zip(fig.axes, fig2.axes):
+                self.assertEqual(len(a.lines), len(b.lines))
+                for la, lb in zip(a.lines, b.lines):
+                    np.testing.assert_array_equal(np.asarray(la.get_xdata(), float), np.asarray(lb.get_xdata(), float))
+                    np.testing.assert_array_equal(np.asarray(la.get_ydata(), float), np.asarray(lb.get_ydata(), float))
+            self.assertIn("run", fig2._suptitle.get_text())  # no controller in that config.toml
+            with self.assertRaises(TypeError):
+                difflock.plot.trace(42)
+            with self.assertRaises(difflock.plot.MissingData):
+                difflock.plot.trace(Path(d) / "absent")
+            C.plt().close("all")
+
+    def test_api_tradeoffs_draws_the_study_figure(self):
+        # Rows of all three split-mu sweeps, shuffled and as text (csv.DictReader's), give Fig. 5.5.
+        rows = []
+        for c in ("smc", "lqr", "mpc"):
+            with (self.study / "sweeps" / "split_mu" / c / "runs.csv").open(newline="") as f:
+                rows += list(csv.DictReader(f))
+        with tempfile.TemporaryDirectory() as d:
+            out = Path(d) / "p.png"
+            title = "Controller trade-offs on the split-friction uphill road (lines: lower-left fronts)"
+            difflock.plot.tradeoffs(rows, title=title, out=out)
+            self.assertEqual(out.read_bytes(), (self.study / "figures" / "fig5_5_split_mu.png").read_bytes())
+            fig = difflock.plot.tradeoffs([dict(r, run=int(r["run"])) for r in rows])
+            self.assertIn("split_mu", fig._suptitle.get_text())
+            with self.assertRaises(difflock.plot.MissingData):
+                difflock.plot.tradeoffs([])
+            C.plt().close("all")
+
+    def test_families_listed_once(self):
+        names = [spec.name for spec, _ in rep._registry()]
+        self.assertEqual(names, [f.name for f in self.figures])  # report order, no duplicates
+        self.assertEqual(len(set(names)), len(names))
+
+
+class WorkersTest(unittest.TestCase):
+    """Figures do not depend on the number of workers, and a partial study lists what is
+    missing: the partial study is drawn with one worker (in this process) and its figures
+    compared with the fixture's, drawn in parallel; the two it lacks are drawn in this
+    process from the fixture's study."""
+
+    def test_partial_study_one_worker_equals_parallel(self):
+        study, _, figures, _ = _fixture()
+        parallel = {f.name: f for f in figures}
+        with tempfile.TemporaryDirectory() as d:
+            partial = write_synthetic_study(Path(d) / "s")
+            shutil.rmtree(partial / "engine_modes")
+            (partial / "coupling.json").unlink()
+            old = os.environ.get("DIFFLOCK_REPORT_JOBS")
+            os.environ["DIFFLOCK_REPORT_JOBS"] = "1"
+            try:
+                _, figs, finds = rep.make_report(partial)
+            finally:
+                if old is None:
+                    del os.environ["DIFFLOCK_REPORT_JOBS"]
+                else:
+                    os.environ["DIFFLOCK_REPORT_JOBS"] = old
+            gone = {f.name for f in figs if f.path is None}
+            self.assertEqual(gone, {"fig2_10_coupling", "fig5_7_engine_modes"})
+            nodata = {f.claim for f in finds if f.verdict == "no data"}
+            self.assertIn(findings.CLAIMS["zero_more_loss_split"], nodata)
+            for f in figs:
+                if f.path is None:
+                    continue
+                self.assertEqual(f.notes, parallel[f.name].notes, f.name)
+                self.assertEqual(f.path.read_bytes(), parallel[f.name].path.read_bytes(), f.name)
+            for name in sorted(gone):
+                out = Path(d) / f"{name}.png"
+                notes, missing = rep._make_figure((name, str(study), str(out)))
+                self.assertIsNone(missing, name)
+                self.assertEqual(notes, parallel[name].notes, name)
+                self.assertEqual(out.read_bytes(), parallel[name].path.read_bytes(), name)
+
+
+class ChromiumTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.study, cls.html, cls.figures, cls.findings = _fixture()
 
     @unittest.skipUnless(chromium() or os.environ.get("DIFFLOCK_REQUIRE_CHROMIUM"), "chromium not installed")
     def test_opens_in_headless_chromium(self):

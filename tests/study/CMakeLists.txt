@@ -2,17 +2,34 @@ difflock_add_test(NAME test_study_pareto SOURCES test_pareto.cpp LIBS difflock::
 difflock_add_test(NAME test_study_grid SOURCES test_grid.cpp LIBS difflock::study)
 difflock_add_test(NAME test_study_sweep SOURCES test_sweep.cpp LIBS difflock::study)
 
-# The report (python/difflock_report.py) on a synthetic study directory, including the
-# headless-Chromium check. Debian's own python3 first: it has numpy/scipy/matplotlib.
+# The report (difflock.plot, python/difflock_report.py) on a synthetic study directory,
+# including the headless-Chromium check. Debian's own python3 first: it has
+# numpy/scipy/matplotlib. The report is drawn once (report_fixture, a CTest fixture) and the
+# tests that read it run in parallel: report_python (figures, verdicts, the API, the
+# findings rules), report_workers (one worker against the parallel drawing, a partial
+# study), report_chromium (the page in a browser).
 find_program(DIFFLOCK_REPORT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DIFFLOCK_REPORT_PYTHON)
   find_program(DIFFLOCK_REPORT_PYTHON NAMES python3)
 endif()
 if(DIFFLOCK_REPORT_PYTHON)
-  add_test(NAME report_python
-           COMMAND ${DIFFLOCK_REPORT_PYTHON} -m unittest discover -v -s ${PROJECT_SOURCE_DIR}/python/tests)
-  set_tests_properties(report_python PROPERTIES TIMEOUT 600 LABELS "report;slow"
-                       ENVIRONMENT "DIFFLOCK_REQUIRE_CHROMIUM=1;MPLBACKEND=Agg")
+  set(_report_tests ${PROJECT_SOURCE_DIR}/python/tests)
+  set(_report_fixture ${PROJECT_BINARY_DIR}/report_fixture)
+  add_test(NAME report_fixture
+           COMMAND ${DIFFLOCK_REPORT_PYTHON} report_fixture.py ${_report_fixture}
+           WORKING_DIRECTORY ${_report_tests})
+  set_tests_properties(report_fixture PROPERTIES TIMEOUT 300 LABELS "report;slow"
+                       FIXTURES_SETUP report_study ENVIRONMENT "MPLBACKEND=Agg")
+  function(difflock_report_test name)
+    add_test(NAME ${name} COMMAND ${DIFFLOCK_REPORT_PYTHON} -m unittest -v ${ARGN}
+             WORKING_DIRECTORY ${_report_tests})
+    set_tests_properties(${name} PROPERTIES TIMEOUT 300 LABELS "report;slow"
+      FIXTURES_REQUIRED report_study
+      ENVIRONMENT "DIFFLOCK_REQUIRE_CHROMIUM=1;MPLBACKEND=Agg;DIFFLOCK_REPORT_FIXTURE=${_report_fixture}")
+  endfunction()
+  difflock_report_test(report_python test_report.ReportTest test_findings)
+  difflock_report_test(report_workers test_report.WorkersTest)
+  difflock_report_test(report_chromium test_report.ChromiumTest)
 endif()
 difflock_add_test(NAME test_study_plan SOURCES test_study.cpp LIBS difflock::study)
 

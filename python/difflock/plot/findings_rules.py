@@ -1,4 +1,4 @@
-"""The thesis's findings as testable rules (issue 14 B), used by difflock_report.py.
+"""The thesis's findings as testable rules (issue 14 B), used by the study report (difflock.plot.findings).
 
 Each rule quotes the thesis sentence it tests and makes the comparison the thesis makes:
 controllers against each other over their tuning sweeps (unpaired: each controller has its
@@ -17,7 +17,7 @@ Statistics (scipy.stats):
 A directional claim "B is larger than A" holds when p < ALPHA and the CI's lower bound
 exceeds 1 (the two agree except in edge cases; both are required).
 
-Rules take plain groups of run rows (dicts as difflock_report.load_runs returns them), so
+Rules take plain groups of run rows (dicts as difflock.plot.load_runs returns them), so
 unit tests can hand them synthetic data whose verdict is known.
 """
 
