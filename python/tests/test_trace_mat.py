@@ -138,6 +138,30 @@ class TraceMatTest(unittest.TestCase):
         other.pop("timing")
         self.assertEqual(js, other)
 
+    def test_plot_reads_trace_mat_like_trace_csv(self):
+        # difflock.plot.trace on the MAT run directory plots the same data as on the CSV one
+        # (drawn, not saved: the comparison is of the plotted arrays).
+        import sys
+        sys.path.insert(0, str(REPO / "python"))
+        import matplotlib
+        matplotlib.use("Agg")
+        import difflock.plot
+        cols = difflock.plot.load_trace_mat(self.mat_dir / "trace.mat")
+        header, _ = read_csv(self.csv_dir / "trace.csv")
+        self.assertEqual(list(cols), header)
+        self.assertEqual(cols["phase"].dtype.kind, "U")
+        a = difflock.plot.trace(self.csv_dir)
+        b = difflock.plot.trace(self.mat_dir)
+        self.assertEqual(a._suptitle.get_text(), b._suptitle.get_text())
+        self.assertIn("SMC", a._suptitle.get_text())
+        for x, y in zip(a.axes, b.axes, strict=True):
+            for lx, ly in zip(x.lines, y.lines, strict=True):
+                np.testing.assert_array_equal(np.asarray(lx.get_xdata(), float),
+                                              np.asarray(ly.get_xdata(), float))
+                np.testing.assert_array_equal(np.asarray(lx.get_ydata(), float),
+                                              np.asarray(ly.get_ydata(), float))
+        difflock.plot._common.plt().close("all")
+
     def test_bad_trace_format_is_one_line_exit_2_and_no_output(self):
         with tempfile.TemporaryDirectory() as d:
             out = Path(d) / "o"
