@@ -3,8 +3,8 @@ difflock.plot.trace/tradeoffs on a synthetic study directory (a test fixture).
 
 Run: /usr/bin/python3 -m unittest discover -s python/tests
 CTest splits them so that they run in parallel on one report drawn once (report_fixture.py):
-report_python (ReportTest and the rest), report_workers (WorkersTest), report_chromium
-(ChromiumTest). The Chromium test runs when Debian's chromium is installed
+report_python (ReportTest and the findings rules), report_workers_traces and
+report_workers_others (WorkersTest), report_chromium (ChromiumTest). The Chromium test runs when Debian's chromium is installed
 (scripts/setup.sh installs it); set DIFFLOCK_REQUIRE_CHROMIUM=1 to make its absence a
 failure instead of a skip.
 """
@@ -201,6 +201,36 @@ class ReportTest(unittest.TestCase):
                      if not any(q[0] <= p[0] and q[1] <= p[1] and q != p for q in pts)]
             self.assertEqual(sorted(C.pareto_2d(pts)), brute)
 
+    def test_partial_study(self):
+        # With one worker (make_figures' sequential path): what is absent is listed as
+        # missing, what is present is drawn as in the full study.
+        parallel = {f.name: f for f in self.figures}
+        with tempfile.TemporaryDirectory() as d:
+            study = write_synthetic_study(Path(d) / "s")
+            for part in ("engine_modes", "representative", "sweeps"):
+                shutil.rmtree(study / part)
+            (study / "coupling.json").unlink()
+            old = os.environ.get("DIFFLOCK_REPORT_JOBS")
+            os.environ["DIFFLOCK_REPORT_JOBS"] = "1"
+            try:
+                _, figures, finds = rep.make_report(study)
+            finally:
+                if old is None:
+                    del os.environ["DIFFLOCK_REPORT_JOBS"]
+                else:
+                    os.environ["DIFFLOCK_REPORT_JOBS"] = old
+            made = {f.name for f in figures if f.path is not None}
+            self.assertEqual(made, {"fig5_1_estimator", "brake_actuator_map"})
+            for f in figures:
+                if f.path is not None:
+                    self.assertEqual(f.path.read_bytes(), parallel[f.name].path.read_bytes(), f.name)
+                    self.assertEqual(f.notes, parallel[f.name].notes, f.name)
+                else:
+                    self.assertTrue(f.missing, f.name)
+            nodata = {f.claim for f in finds if f.verdict == "no data"}
+            self.assertIn(findings.CLAIMS["zero_more_loss_split"], nodata)
+            self.assertIn(findings.CLAIMS["mpc_fastest_split"], nodata)
+
     def test_html_embeds_every_figure(self):
         text = self.html.read_text()
         self.assertEqual(len(re.findall(r'<img class="figure"', text)), 13)
@@ -257,42 +287,32 @@ class ReportTest(unittest.TestCase):
 
 
 class WorkersTest(unittest.TestCase):
-    """Figures do not depend on the number of workers, and a partial study lists what is
-    missing: the partial study is drawn with one worker (in this process) and its figures
-    compared with the fixture's, drawn in parallel; the two it lacks are drawn in this
-    process from the fixture's study."""
+    """Figures do not depend on the number of workers: each figure drawn in this process,
+    the way DIFFLOCK_REPORT_JOBS=1 draws it (make_figures calls _make_figure one after the
+    other), equals the fixture's, drawn by the parallel workers, byte for byte and note for
+    note. Two tests, the trace figures and the rest, so CTest runs them in parallel."""
 
-    def test_partial_study_one_worker_equals_parallel(self):
+    TRACES = ("fig5_2_lqr_split_mu", "fig5_3_mpc_split_mu", "fig5_4_smc_split_mu",
+              "rep_lqr_gravel", "rep_mpc_gravel", "rep_smc_gravel")
+
+    def _compare(self, names):
         study, _, figures, _ = _fixture()
         parallel = {f.name: f for f in figures}
         with tempfile.TemporaryDirectory() as d:
-            partial = write_synthetic_study(Path(d) / "s")
-            shutil.rmtree(partial / "engine_modes")
-            (partial / "coupling.json").unlink()
-            old = os.environ.get("DIFFLOCK_REPORT_JOBS")
-            os.environ["DIFFLOCK_REPORT_JOBS"] = "1"
-            try:
-                _, figs, finds = rep.make_report(partial)
-            finally:
-                if old is None:
-                    del os.environ["DIFFLOCK_REPORT_JOBS"]
-                else:
-                    os.environ["DIFFLOCK_REPORT_JOBS"] = old
-            gone = {f.name for f in figs if f.path is None}
-            self.assertEqual(gone, {"fig2_10_coupling", "fig5_7_engine_modes"})
-            nodata = {f.claim for f in finds if f.verdict == "no data"}
-            self.assertIn(findings.CLAIMS["zero_more_loss_split"], nodata)
-            for f in figs:
-                if f.path is None:
-                    continue
-                self.assertEqual(f.notes, parallel[f.name].notes, f.name)
-                self.assertEqual(f.path.read_bytes(), parallel[f.name].path.read_bytes(), f.name)
-            for name in sorted(gone):
+            for name in names:
                 out = Path(d) / f"{name}.png"
                 notes, missing = rep._make_figure((name, str(study), str(out)))
                 self.assertIsNone(missing, name)
                 self.assertEqual(notes, parallel[name].notes, name)
                 self.assertEqual(out.read_bytes(), parallel[name].path.read_bytes(), name)
+
+    def test_trace_figures_one_worker_equals_parallel(self):
+        self._compare(self.TRACES)
+
+    def test_other_figures_one_worker_equals_parallel(self):
+        names = [f.name for f in _fixture()[2] if f.name not in self.TRACES]
+        self.assertEqual(len(names), 7)
+        self._compare(names)
 
 
 class ChromiumTest(unittest.TestCase):

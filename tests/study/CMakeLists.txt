@@ -5,9 +5,9 @@ difflock_add_test(NAME test_study_sweep SOURCES test_sweep.cpp LIBS difflock::st
 # The report (difflock.plot, python/difflock_report.py) on a synthetic study directory,
 # including the headless-Chromium check. Debian's own python3 first: it has
 # numpy/scipy/matplotlib. The report is drawn once (report_fixture, a CTest fixture) and the
-# tests that read it run in parallel: report_python (figures, verdicts, the API, the
-# findings rules), report_workers (one worker against the parallel drawing, a partial
-# study), report_chromium (the page in a browser).
+# tests that read it run in parallel: report_python (figures, verdicts, a partial study,
+# the API, the findings rules), report_workers_traces and report_workers_others (each
+# figure drawn by one worker against the parallel drawing), report_chromium (the page).
 find_program(DIFFLOCK_REPORT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DIFFLOCK_REPORT_PYTHON)
   find_program(DIFFLOCK_REPORT_PYTHON NAMES python3)
@@ -28,7 +28,10 @@ if(DIFFLOCK_REPORT_PYTHON)
       ENVIRONMENT "DIFFLOCK_REQUIRE_CHROMIUM=1;MPLBACKEND=Agg;DIFFLOCK_REPORT_FIXTURE=${_report_fixture}")
   endfunction()
   difflock_report_test(report_python test_report.ReportTest test_findings)
-  difflock_report_test(report_workers test_report.WorkersTest)
+  difflock_report_test(report_workers_traces
+    test_report.WorkersTest.test_trace_figures_one_worker_equals_parallel)
+  difflock_report_test(report_workers_others
+    test_report.WorkersTest.test_other_figures_one_worker_equals_parallel)
   difflock_report_test(report_chromium test_report.ChromiumTest)
 endif()
 difflock_add_test(NAME test_study_plan SOURCES test_study.cpp LIBS difflock::study)
