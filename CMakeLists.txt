@@ -144,6 +144,31 @@ install(TARGETS difflock EXPORT difflockTargets)
 
 add_subdirectory(src/difflock/cli)
 
+# The Python package (`import difflock`, python/difflock/ and src/difflock/python/): on by
+# default where pybind11 and the Python headers are found, off in sanitized and fuzzing builds
+# (an ASan-instrumented module cannot be loaded into an uninstrumented interpreter). Debian's
+# own interpreter is preferred to the first python3 on PATH (which may lack numpy).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the difflock package")
+endif()
+find_package(Python3 3.8 QUIET COMPONENTS Interpreter Development.Module)
+if(Python3_FOUND)
+  find_package(pybind11 2.6 CONFIG QUIET)
+endif()
+set(_difflock_python_default OFF)
+if(Python3_FOUND AND pybind11_FOUND AND NOT DIFFLOCK_SANITIZE AND NOT DIFFLOCK_BUILD_FUZZERS)
+  set(_difflock_python_default ON)
+endif()
+option(DIFFLOCK_BUILD_PYTHON "Build the Python package (pybind11 module difflock._core)"
+       ${_difflock_python_default})
+if(DIFFLOCK_BUILD_PYTHON)
+  if(NOT (Python3_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "DIFFLOCK_BUILD_PYTHON needs Python 3 development files and pybind11 "
+                        "(Debian: python3-dev pybind11-dev)")
+  endif()
+  add_subdirectory(src/difflock/python)
+endif()
+
 if(DIFFLOCK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -10,7 +10,8 @@
 # allocation hooks instead of replacing malloc (tests/support/alloc_counter.cpp).
 # Not rerun here: the soak (label soak: a Release-speed workload, scripts/soak.sh), the
 # install test (label install: it builds an unsanitized consumer against these libraries),
-# the Python report tests (label report: no C++ in them) and the whole 1 877-run study through
+# the Python report tests (label report: no C++ in them), the Python API tests (label python:
+# a sanitized build has no Python module) and the whole 1 877-run study through
 # the CLI (StudyCli.WholeStudy*: 4 minutes under ASan; the same code runs here in the smaller
 # sweep, study-plan and CLI tests, and the whole study runs in the Release suite).
 set -euo pipefail
@@ -31,4 +32,4 @@ else
   cmake --build "$check_build_dir" --parallel "$jobs"
 fi
 ctest --test-dir "$check_build_dir" --output-on-failure --parallel "$jobs" \
-  --label-exclude "soak|install|report" --exclude-regex "$exclude" ${CTEST_ARGS:-}
+  --label-exclude "soak|install|report|python" --exclude-regex "$exclude" ${CTEST_ARGS:-}

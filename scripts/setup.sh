@@ -39,3 +39,24 @@ build_dir=${BUILD_DIR:-build}
 build_type=${BUILD_TYPE:-Release}
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$build_type" ${CMAKE_ARGS:-}
 cmake --build "$build_dir" --parallel "$(nproc)"
+
+# The Python package (DIFFLOCK_BUILD_PYTHON): Debian's python3 imports difflock from the
+# build tree through a .pth file in the user's site-packages (`python3 -m site --user-site`),
+# so `import difflock` works from any directory. Rewritten on every run (it always points at
+# this build); a file of that name that difflock did not write is left alone.
+# SETUP_PYTHON_PTH=0 skips it; `cmake --install` installs the package instead.
+py_build="$(cd "$build_dir" && pwd)/python"
+if [ "${SETUP_PYTHON_PTH:-1}" = 1 ] && compgen -G "$py_build/difflock/_core*.so" >/dev/null; then
+  site=$(/usr/bin/python3 -m site --user-site)
+  pth="$site/difflock-build.pth"
+  marker="# written by difflock scripts/setup.sh: the build tree's Python package"
+  if [ ! -e "$pth" ] || [ "$(head -n1 "$pth")" = "$marker" ]; then
+    mkdir -p "$site"
+    printf '%s\n%s\n' "$marker" "$py_build" >"$pth.tmp.$$"
+    mv "$pth.tmp.$$" "$pth"
+    echo "setup: /usr/bin/python3 imports difflock from $py_build (via $pth)"
+  else
+    echo "setup: $pth was not written by difflock; left as it is (import difflock needs" \
+      "PYTHONPATH=$py_build)" >&2
+  fi
+fi

@@ -24,6 +24,7 @@
 #include "difflock/common/output_dir.hpp"
 #include "difflock/driveline/analysis.hpp"
 #include "difflock/driveline/model.hpp"
+#include "difflock/driveline/model_json.hpp"
 #include "difflock/driveline/topology.hpp"
 
 namespace difflock::cli {
@@ -45,33 +46,8 @@ struct AnalyzeOptions {
   double k_max = 1e3;
 };
 
-/// Model parameters: the DESIGN.md 3.1 truck in gear 9, then every --set model.KEY=VALUE.
 dl::ModelParams resolve_params(const std::vector<std::string>& sets) {
-  ConfigDocument doc = parse_config_string("", "<defaults>");
-  for (const auto& s : sets)
-    apply_override(doc, s);
-  const ConfigTable root(doc);
-  const dl::ModelParams p = dl::params_from_config(root.table("model"));
-  root.finish();
-  return p;
-}
-
-json matrix_json(const Eigen::MatrixXd& m) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j)
-      row.push_back(m(i, j));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-json optional_ratio(const dl::Topology& topo, std::initializer_list<const char*> names) {
-  for (const char* n : names) {
-    if (const auto d = topo.find(n)) return topo.differential(*d).ratio;
-  }
-  return nullptr;
+  return dl::resolve_model_params(sets);
 }
 
 std::string fmt(double x, int width = 13) {
@@ -111,31 +87,7 @@ int run_model(const AnalyzeOptions& o) {
     forces.push_back("F_" + std::to_string(w));
   }
   if (o.format == "json") {
-    json ratios = json::object();
-    for (const auto& d : topo.differentials())
-      ratios[d.name] = d.ratio;
-    json j;
-    j["params"] = {{"J_e", p.J_e},
-                   {"J_w", p.J_w},
-                   {"N_IA", optional_ratio(topo, {"ia"})},
-                   {"N_IW", optional_ratio(topo, {"iw_front", "iw"})},
-                   {"r", p.r}};
-    j["B"] = matrix_json(m.B);
-    j["G"] = matrix_json(m.G);
-    j["T"] = matrix_json(m.T);
-    j["B_tilde"] = matrix_json(m.B_tilde);
-    j["G_tilde"] = matrix_json(m.G_tilde);
-    // Extensions (DESIGN.md 6: extend, never rename).
-    j["layout"] = topo.name();
-    j["locks"] = dl::format_locks(topo, locks);
-    j["ratios"] = ratios;
-    j["J_e_eqv"] = j_eqv;
-    j["k"] = j_eqv / p.J_w;
-    j["state_names"] = m.state_names;
-    j["T_inv"] = matrix_json(m.T_inv);
-    j["G_tilde_forces"] = matrix_json(m.G_tilde_forces);
-    j["force_transform_exact"] = m.force_transform_exact;
-    std::cout << j.dump(2) << "\n";
+    std::cout << dl::model_json(topo, locks, p, m).dump(2) << "\n";
     return kExitOk;
   }
   std::ostream& os = std::cout;

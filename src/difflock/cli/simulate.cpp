@@ -17,6 +17,7 @@
 #include "difflock/common/error.hpp"
 #include "difflock/common/output_dir.hpp"
 #include "difflock/sim/scenario.hpp"
+#include "difflock/sim/simulate_request.hpp"
 #include "difflock/sim/simulation.hpp"
 
 namespace difflock::cli {
@@ -34,18 +35,8 @@ struct SimulateOptions {
 
 int simulate(const SimulateOptions& o) {
   (void)check_output_dir(o.out, o.force);  // a refused --out is reported before any work
-  ConfigDocument doc = sim::load_scenario(o.scenario);
-  if (!o.controller.empty()) apply_override(doc, "sim.controller=\"" + o.controller + "\"");
-  if (!o.engine_mode.empty()) {
-    if (o.controller.empty() || o.controller == "none") {
-      throw InputError({"command line", 0, "--engine-mode"},
-                       "needs a controller (--controller lqr|mpc|smc)");
-    }
-    std::string mode = o.engine_mode;  // DESIGN spells driver-hold, the [engine] table driver_hold
-    std::replace(mode.begin(), mode.end(), '-', '_');
-    apply_override(doc, "engine.mode=\"" + mode + "\"");
-  }
-  sim::apply_overrides(doc, o.sets);
+  const ConfigDocument doc =
+      sim::simulate_document({o.scenario, o.controller, o.engine_mode, o.sets});
   const sim::PreparedScenario prep = sim::prepare(doc);
   const sim::RunResult r = sim::run(prep, {.record_trace = !o.no_trace});
 
@@ -56,16 +47,8 @@ int simulate(const SimulateOptions& o) {
     r.trace.write_csv(csv);
     write_file_atomically(out.file("trace.csv"), csv.str());
   }
-  nlohmann::json metrics = sim::to_json(r.metrics);
-  // Wall-clock measurements: not reproducible, kept apart from the metrics proper.
-  metrics["timing"] = {{"controller_step_mean_s", r.timing.mean_s},
-                       {"controller_step_max_s", r.timing.max_s},
-                       {"ecu_ticks", r.timing.ticks}};
-  write_file_atomically(out.file("metrics.json"), metrics.dump(2) + "\n");
-  write_file_atomically(out.file("config.toml"),
-                        "# difflock simulate: fully resolved configuration; rerun with\n"
-                        "#   difflock simulate --scenario config.toml --out DIR\n" +
-                            to_toml_string(prep.resolved));
+  write_file_atomically(out.file("metrics.json"), sim::simulate_metrics_json(r).dump(2) + "\n");
+  write_file_atomically(out.file("config.toml"), sim::simulate_config_toml(prep));
   out.commit();
 
   const sim::Metrics& m = r.metrics;

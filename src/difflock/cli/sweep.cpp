@@ -20,6 +20,7 @@
 #include "difflock/study/grid.hpp"
 #include "difflock/study/sim_run.hpp"
 #include "difflock/study/sweep.hpp"
+#include "difflock/study/sweep_plan.hpp"
 #include "difflock/study/thread_pool.hpp"
 
 namespace difflock::cli {
@@ -36,74 +37,17 @@ struct SweepOptions {
   bool force = false;
 };
 
-std::string index3(std::size_t i) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%03zu", i);
-  return buf;
-}
-
 int sweep(const SweepOptions& o) {
   (void)check_output_dir(o.out, o.force);  // a refused --out is reported before any work
-  const study::Grid grid = study::resolve_grid(o.grid, o.controller);
-  study::Overrides fixed;
-  for (const auto& s : o.sets) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw InputError({"--set", 0, s}, "expected KEY=VALUE");
-    }
-    fixed.push_back({s.substr(0, eq), s.substr(eq + 1)});
-    // A swept key takes every value of its axis: a --set of it has no single meaning.
-    for (const auto& axis : grid.axes) {
-      if (axis.key == fixed.back().key) {
-        throw InputError({"--set", 0, axis.key},
-                         "is swept by the grid " + grid.source +
-                             " ([[axis]] key); remove the --set or the axis");
-      }
-    }
-  }
+  study::SweepPlan plan = study::plan_sweep(o.scenario, o.controller, o.grid, o.sets);
   StagedOutputDir out(o.out, output_request("sweep", o.force));
-  std::vector<study::RunSpec> specs;
-  const auto tunings = study::expand_grid(grid);
-  specs.reserve(tunings.size());
-  for (std::size_t i = 0; i < tunings.size(); ++i) {
-    // The user's --set comes last, so it wins over the grid's [fixed] (the last override of
-    // a key wins, in the run and in runs.csv, which records the value actually used).
-    study::Overrides ov = tunings[i];
-    ov.insert(ov.end(), fixed.begin(), fixed.end());
-    specs.push_back({o.scenario + "/" + o.controller + "/" + index3(i), o.scenario, o.controller,
-                     std::move(ov),
-                     o.traces ? out.file("traces/" + index3(i)) : std::filesystem::path()});
+  if (o.traces) {
+    for (std::size_t i = 0; i < plan.specs.size(); ++i)
+      plan.specs[i].trace_dir = out.file("traces/" + study::run_index_name(i));
   }
+  const std::vector<study::RunSpec>& specs = plan.specs;
   const auto run = study::simulator_run_function();
-  // Bad keys or values would fail every run alike: find out before starting the pool. The
-  // first tuning is run; the smallest and largest value of every axis are prepared (not
-  // run): a range is an interval, so a value out of range anywhere on an axis is named now
-  // rather than after hours of runs.
-  if (!specs.empty()) {
-    try {
-      study::RunSpec probe = specs.front();
-      probe.trace_dir.clear();
-      (void)run(probe);
-      for (const auto& axis : grid.axes) {
-        const auto [lo, hi] = std::minmax_element(axis.values.begin(), axis.values.end());
-        for (const double v : {*lo, *hi}) {
-          study::RunSpec one = probe;
-          for (auto& ov : one.overrides) {
-            if (ov.key == axis.key) ov.value = study::format_double(v);
-          }
-          study::check_run_spec(one);
-        }
-      }
-    } catch (const InputError& e) {
-      // The grid's values reach the run as overrides: name the grid, not "--set".
-      const InputLocation& at = e.where();
-      bool from_user = false;
-      for (const auto& f : fixed)
-        from_user = from_user || at.key == f.key;
-      if (at.file != "--set" || from_user) throw;
-      throw InputError({grid.source, 0, at.key}, e.problem());
-    }
-  }
+  study::probe_sweep(plan, run);
 
   InterruptGuard interrupt;
   study::SweepOptions opt;

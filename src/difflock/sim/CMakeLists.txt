@@ -15,7 +15,7 @@ configure_file(builtin_scenarios.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scen
 
 # The controller core is wired in when its ECU is built (control/ needs linalg/).
 set(_sim_sources sim_config.cpp metrics.cpp trace.cpp runner.cpp scenario.cpp truck_world.cpp
-                 simulation.cpp faults.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp)
+                 simulation.cpp simulate_request.cpp faults.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp)
 set(_sim_deps difflock::common difflock::plant nlohmann_json::nlohmann_json)
 set(_sim_with_control OFF)
 if(TARGET difflock_control AND EXISTS ${PROJECT_SOURCE_DIR}/src/difflock/control/ecu.hpp

@@ -33,26 +33,35 @@ std::string resolved_config_toml(const RunSpec& spec) {
   return to_toml_string(prepared(spec).resolved);
 }
 
+RunOutput run_spec_in_memory(const RunSpec& spec) {
+  const sim::PreparedScenario prep = prepared(spec);
+  const bool trace = !spec.trace_dir.empty();
+  const sim::RunResult r =
+      sim::run(prep, {.record_trace = trace, .measure_controller_time = false});
+  RunOutput out{sim::to_json(r.metrics), {}};
+  if (trace) {
+    std::ostringstream csv;
+    r.trace.write_csv(csv);
+    out.files.emplace_back("trace.csv", csv.str());
+    out.files.emplace_back("metrics.json", out.metrics.dump(2) + "\n");
+    out.files.emplace_back(
+        "config.toml",
+        "# difflock study: fully resolved configuration of this run; rerun with\n"
+        "#   difflock simulate --scenario config.toml --out DIR\n" +
+            to_toml_string(prep.resolved));
+  }
+  return out;
+}
+
 RunFunction simulator_run_function() {
   return [](const RunSpec& spec) -> nlohmann::json {
-    const sim::PreparedScenario prep = prepared(spec);
-    const bool trace = !spec.trace_dir.empty();
-    const sim::RunResult r =
-        sim::run(prep, {.record_trace = trace, .measure_controller_time = false});
-    nlohmann::json metrics = sim::to_json(r.metrics);
-    if (trace) {
+    RunOutput out = run_spec_in_memory(spec);
+    if (!out.files.empty()) {
       std::filesystem::create_directories(spec.trace_dir);
-      std::ostringstream csv;
-      r.trace.write_csv(csv);
-      write_file_atomically(spec.trace_dir / "trace.csv", csv.str());
-      write_file_atomically(spec.trace_dir / "metrics.json", metrics.dump(2) + "\n");
-      write_file_atomically(
-          spec.trace_dir / "config.toml",
-          "# difflock study: fully resolved configuration of this run; rerun with\n"
-          "#   difflock simulate --scenario config.toml --out DIR\n" +
-              to_toml_string(prep.resolved));
+      for (const auto& [name, text] : out.files)
+        write_file_atomically(spec.trace_dir / name, text);
     }
-    return metrics;
+    return std::move(out.metrics);
   };
 }
 

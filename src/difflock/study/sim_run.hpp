@@ -10,12 +10,27 @@
 // With spec.trace_dir set, trace.csv, metrics.json and config.toml are written there (the
 // same three files simulate writes; the directory is created).
 
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "difflock/study/sweep.hpp"
 
 namespace difflock::study {
 
 /// Thread-safe: each call prepares and runs its own world and controller.
 RunFunction simulator_run_function();
+
+/// One run's results in memory: its metrics and, when spec.trace_dir is set, the files the
+/// run function would write there (name and text: trace.csv, metrics.json, config.toml).
+/// A front end whose runs execute elsewhere (difflock.dask's workers) ships the files back
+/// and writes them where the plan put them.
+struct RunOutput {
+  nlohmann::json metrics;
+  std::vector<std::pair<std::string, std::string>> files;
+};
+/// Performs `spec` exactly as simulator_run_function() does, writing nothing.
+RunOutput run_spec_in_memory(const RunSpec& spec);
 
 /// Reads and prepares `spec` exactly as the run function does (every key, range and
 /// cross-key check, the controller design) without simulating: a sweep checks each value of
