@@ -5,9 +5,10 @@
 tick: wall time per ECU tick of a Python controller in the loop against the built-in
       'none' controller (RunOptions::measure_controller_time, metrics.json "timing"), for a
       controller that commands nothing and one that reads the inputs and returns a dict.
-dask: runs per second of the 125-run SMC thesis sweep on split-mu: the local C++ thread
-      pool with 1 and 2 threads, and a LocalCluster of 1 and 2 single-threaded worker
-      processes (default chunk); the per-task overhead from chunk=1 against the default.
+dask: runs per second of the 125-run SMC thesis sweep on split-mu (best of 2): the local
+      C++ thread pool with 1 and 2 threads, and a LocalCluster of 1 and 2 single-threaded
+      worker processes with the default chunk and chunk=1; the per-task overhead as the
+      round trip of 200 no-op tasks.
 """
 
 import statistics
@@ -46,17 +47,25 @@ def tick():
     print(f"tick smc (C++ core, for scale): {smc * 1e6:.2f} us/tick")
 
 
+def _best(f, repeats=2):
+    """Shortest wall time of `repeats` calls: the least disturbed by other load."""
+    best = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        dt = time.perf_counter() - t0
+        best = dt if best is None else min(best, dt)
+    return best
+
+
 def dask():
     import distributed
 
     import difflock.dask
 
-    n = None
+    n = len(difflock.sweep("split-mu", "smc", jobs=2))
     for jobs in (1, 2):
-        t0 = time.perf_counter()
-        rows = difflock.sweep("split-mu", "smc", jobs=jobs)
-        dt = time.perf_counter() - t0
-        n = len(rows)
+        dt = _best(lambda: difflock.sweep("split-mu", "smc", jobs=jobs))
         print(f"local thread pool jobs={jobs}: {n / dt:.1f} runs/s ({dt:.2f} s)")
     for workers in (1, 2):
         with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -65,10 +74,11 @@ def dask():
                 distributed.Client(cluster) as client:
             client.wait_for_workers(workers)
             difflock.dask.sweep(client, "split-mu", "smc", grid="thesis", chunk=25)  # warm up
+            noop = 200
+            dt = _best(lambda: client.gather(client.map(abs, range(noop), pure=False)))
+            print(f"dask workers={workers}: {noop} no-op tasks {dt / noop * 1e3:.2f} ms/task")
             for chunk in (None, 1):
-                t0 = time.perf_counter()
-                rows = difflock.dask.sweep(client, "split-mu", "smc", chunk=chunk)
-                dt = time.perf_counter() - t0
+                dt = _best(lambda: difflock.dask.sweep(client, "split-mu", "smc", chunk=chunk))
                 size = chunk or difflock.dask.default_chunk(n, workers)
                 tasks = -(-n // size)
                 print(f"dask workers={workers} chunk={size} ({tasks} tasks): "

@@ -50,17 +50,15 @@ __all__ = [
 ]
 
 _core_module = None
-_core_error = None
 
 
 def _native():
     """The native module, or ImportError saying how to get it."""
-    global _core_module, _core_error
+    global _core_module
     if _core_module is None:
         try:
             from . import _core as core  # noqa: PLC0415 (deferred on purpose)
         except ImportError as e:  # not built (DIFFLOCK_BUILD_PYTHON=OFF) or another Python
-            _core_error = e
             raise ImportError(
                 "difflock's native module difflock._core is not available ("
                 + str(e)
