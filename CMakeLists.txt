@@ -166,12 +166,14 @@ if(DIFFLOCK_BUILD_PYTHON)
     message(FATAL_ERROR "DIFFLOCK_BUILD_PYTHON needs Python 3 development files and pybind11 "
                         "(Debian: python3-dev pybind11-dev)")
   endif()
-  add_subdirectory(src/difflock/python)
 endif()
 
 if(DIFFLOCK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DIFFLOCK_BUILD_PYTHON)  # after enable_testing(): it registers the pytest suite
+  add_subdirectory(src/difflock/python)
 endif()
 if(DIFFLOCK_BUILD_BENCH)
   add_subdirectory(bench)
