@@ -11,7 +11,6 @@ dask: runs per second of the 125-run SMC thesis sweep on split-mu (best of 2): t
       round trip of 200 no-op tasks.
 """
 
-import statistics
 import sys
 import time
 
@@ -31,12 +30,14 @@ class Reader:
 
 
 def tick():
-    def per_tick(controller, repeats=5):
+    # The least disturbed of several runs: on a loaded machine a few preemptions inside
+    # timed ticks dominate a run's mean.
+    def per_tick(controller, repeats=9):
         means = []
         for _ in range(repeats):
             m = difflock.simulate("split-mu", controller=controller).metrics["timing"]
             means.append(m["controller_step_mean_s"])
-        return statistics.median(means), m["ecu_ticks"]
+        return min(means), m["ecu_ticks"]
 
     base, ticks = per_tick("none")
     for name, c in (("passive", Passive()), ("reader", Reader())):
