@@ -62,7 +62,9 @@ enum difflock_abort_reason {
   DIFFLOCK_ABORT_SPEED_FAULT = 3,
   DIFFLOCK_ABORT_LOCK_SWITCH_FAULT = 4,
   DIFFLOCK_ABORT_ACTUATOR_FAULT = 5,
-  DIFFLOCK_ABORT_CONTROLLER_FAULT = 6
+  DIFFLOCK_ABORT_CONTROLLER_FAULT = 6,
+  DIFFLOCK_ABORT_SPIN_GONE = 7,       /**< not a fault: the spin-out ended, locks not forced */
+  DIFFLOCK_ABORT_NOT_SYNCHRONIZED = 8 /**< the difference never held the window */
 };
 
 /** Outcome of the controller's step (difflock_ecu_diagnostics.controller_status). */

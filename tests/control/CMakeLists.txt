@@ -9,3 +9,4 @@ difflock_add_test(NAME test_control_invariants SOURCES test_invariants.cpp
                   LIBS difflock::control difflock::test_support)
 difflock_add_test(NAME test_control_actuator_monitor SOURCES test_actuator_monitor.cpp
                   LIBS difflock::control)
+difflock_add_test(NAME test_control_supervisor_driver SOURCES test_supervisor_driver.cpp LIBS difflock::control)

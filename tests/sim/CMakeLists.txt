@@ -17,3 +17,7 @@ add_dependencies(test_sim_fault_handling difflock_cli)
 difflock_add_test(NAME test_sim_calibration SOURCES test_calibration.cpp
   LIBS difflock::sim difflock::calibration difflock::test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_calibration difflock_cli)
+# Driver supervision in closed loop (issue 16 item 3): the speed bound on every tick, the
+# release after a short patch, every registered controller.
+difflock_add_test(NAME test_sim_driver_supervision SOURCES test_driver_supervision.cpp
+  LIBS difflock::sim difflock::test_support)

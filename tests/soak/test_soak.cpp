@@ -119,7 +119,9 @@ const std::set<std::string>& known_failures() {
                                           "aborted:speed_fault",
                                           "aborted:lock_switch_fault",
                                           "aborted:actuator_fault",
-                                          "aborted:controller_fault"};
+                                          "aborted:controller_fault",
+                                          "aborted:spin_gone",
+                                          "aborted:not_synchronized"};
   return k;
 }
 

@@ -31,6 +31,8 @@ static_assert(DIFFLOCK_PHASE_SYNC_IW == static_cast<int>(dc::Phase::sync_iw));
 static_assert(DIFFLOCK_ABORT_CONTROLLER_FAULT ==
               static_cast<int>(dc::AbortReason::controller_fault));
 static_assert(DIFFLOCK_ABORT_ACTUATOR_FAULT == static_cast<int>(dc::AbortReason::actuator_fault));
+static_assert(DIFFLOCK_ABORT_NOT_SYNCHRONIZED ==
+              static_cast<int>(dc::AbortReason::not_synchronized));
 static_assert(DIFFLOCK_CONTROLLER_BAD_INPUT == static_cast<int>(dc::ControllerStatus::bad_input));
 static_assert(DIFFLOCK_CONTROLLER_QP_FAILED == static_cast<int>(dc::ControllerStatus::qp_failed));
 

@@ -281,6 +281,10 @@ void visit_supervisor(V& v, SupervisorConfig& c) {
   v.number("lock_switch_timeout_s", c.lock_switch_timeout_s, kTimeRange);
   v.number("lock_engage_time_s", c.lock_engage_time_s,
            closed(0.0, 5.0, "clutch.t_engage_s's range"));
+  v.number("spin_gone_time_s", c.spin_gone_time_s, closed(0.0, kTime, "a time (0: off)"));
+  v.number("driver_speed_bound_mps", c.driver_speed_bound_mps,
+           closed(0.0, 100.0, "a speed (0: off)"));
+  v.flag("window_entry_faults", c.window_entry_faults);
 }
 
 template <class V>

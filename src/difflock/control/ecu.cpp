@@ -42,7 +42,8 @@ void Ecu::reset() noexcept {
   diag_ = EcuDiagnostics{};
 }
 
-void Ecu::limits(const EcuInput& in, double hold_Nm, Vec5& lo, Vec5& hi) const noexcept {
+void Ecu::limits(const EcuInput& in, double hold_Nm, double v_excess_mps, Vec5& lo,
+                 Vec5& hi) const noexcept {
   const double emax =
       std::isfinite(in.engine_max_torque_Nm) ? std::max(0.0, in.engine_max_torque_Nm) : 0.0;
   const double driver = std::isfinite(in.driver_engine_request_Nm)
@@ -64,6 +65,14 @@ void Ecu::limits(const EcuInput& in, double hold_Nm, Vec5& lo, Vec5& hi) const n
                 ? driver
                 : (std::isfinite(hold_Nm) ? std::clamp(hold_Nm, 0.0, emax) : 0.0);
       break;
+  }
+  // supervisor.driver_speed_bound_mps: from half the bound above the driver's speed on, the
+  // upper limit slides linearly down to the driver's request, reached at the bound.
+  const double bound = cal_.supervisor.driver_speed_bound_mps;
+  if (bound > 0.0 && ehi > driver) {
+    const double room = std::clamp((bound - v_excess_mps) / (0.5 * bound), 0.0, 1.0);
+    ehi = driver + room * (ehi - driver);
+    elo = std::min(elo, ehi);
   }
   lo(0) = elo;
   hi(0) = ehi;
@@ -116,6 +125,8 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
   sin.est_omega = est.omega;
   sin.est_speed_mps = est.speed_mps;
   sin.est_accel_mps2 = est.accel_mps2;
+  for (int i = 0; i < kDrivenWheels; ++i)
+    sin.brake_command_Nm[static_cast<std::size_t>(i)] = last_brakes_(i + 1);
   SupervisorOutput sup;
   supervisor_.step(sin, sup);
   if (sup.controlling && !estimator_.initialized())
@@ -130,7 +141,7 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
 
   // 3. Controller.
   Vec5 lo, hi;
-  limits(in, sup.driver_hold_Nm, lo, hi);
+  limits(in, sup.driver_hold_Nm, est.speed_mps - sup.driver_speed_mps, lo, hi);
   Vec5 u = Vec5::Zero();
   StepInfo info;
   SyncController* const controller = active_controller();

@@ -34,7 +34,11 @@
 // Limits: brakes 0 ≤ u_b ≤ vehicle.brake_capacity_Nm; engine by EngineMode:
 //   zero [0, 0]; driver_hold [h, h] (h = driver request the tick before activation, clipped
 //   to [0, engine max]); free [0, engine_max_torque_Nm]; limit_only [0, driver request]
-//   (engine.limit_reference: live = this tick's request, held = h).
+//   (engine.limit_reference: live = this tick's request, held = h). With
+//   supervisor.driver_speed_bound_mps = b > 0 the upper engine limit then slides down to the
+//   driver's live request as the estimated speed rises from b/2 to b above the speed at
+//   activation (the lower limit follows when above it), so the ECU never drives the truck
+//   faster than the driver asks by more than b.
 
 #include <memory>
 
@@ -91,7 +95,9 @@ class Ecu {
   const ActuatorMonitor& actuator_monitor() const noexcept { return monitor_; }
 
  private:
-  void limits(const EcuInput& in, double hold_Nm, Vec5& lo, Vec5& hi) const noexcept;
+  /// `v_excess_mps`: estimated speed minus the driver's (supervisor.driver_speed_bound_mps).
+  void limits(const EcuInput& in, double hold_Nm, double v_excess_mps, Vec5& lo,
+              Vec5& hi) const noexcept;
   /// Per-tick invariants of the output (common/invariant.hpp; no-op unless enabled).
   void check_output(const EcuOutput& out, const Vec5& lo, const Vec5& hi) const noexcept;
 

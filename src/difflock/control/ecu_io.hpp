@@ -54,6 +54,12 @@ enum class AbortReason : std::uint8_t {
   lock_switch_fault,  ///< a lock did not report engaged when it should have
   actuator_fault,     ///< the wheels do not respond to the commanded torques
   controller_fault,   ///< the controller's solver failed
+  /// Not a fault: the spin-out ended, the locks were not forced
+  /// (supervisor.spin_gone_time_s); brakes released, engine back to the driver.
+  spin_gone,
+  /// The difference never held the engagement window on the measured wheel speeds, so a
+  /// silent lock switch cannot be told (supervisor.window_entry_faults).
+  not_synchronized,
 };
 
 /// Commands for one tick.

@@ -60,6 +60,14 @@ void Supervisor::reset() noexcept {
   coupled_since_s_.fill(kNoTime);
   could_have_engaged_.fill(false);
   have_last_wheels_ = false;
+  spin_sign_ = {1.0, 1.0, 1.0};
+  spin_gone_since_s_ = kNoTime;
+  driver_speed_mps_ = 0.0;
+  meas_window_since_s_.fill(kNoTime);
+  meas_window_held_.fill(false);
+  entered_.fill(false);
+  phase_start_s_ = 0.0;
+  last_phase_ = Phase::inactive;
 }
 
 AbortReason Supervisor::check_plausibility(const SupervisorInput& in) noexcept {
@@ -92,12 +100,20 @@ AbortReason Supervisor::check_plausibility(const SupervisorInput& in) noexcept {
   return found;
 }
 
-bool Supervisor::lock_switch_silent(const SupervisorInput& in,
-                                    const SupervisorOutput& out) noexcept {
-  bool silent = false;
+AbortReason Supervisor::lock_switch_silent(
+    const SupervisorInput& in, const SupervisorOutput& out,
+    const std::array<double, kDifferentials>& diff) noexcept {
+  AbortReason found = AbortReason::none;
   for (int d = 0; d < kDifferentials; ++d) {
     const auto i = static_cast<std::size_t>(d);
     const bool pending = out.controlling && !in.lock_engaged[i];
+    bool silent = false;
+    // What the clutch needs (the real difference inside the window for its engagement
+    // time), seen through the measured wheel speeds.
+    if (held(pending && out.lock_request[i] && in_window(diff[i]), in.t_s, meas_window_since_s_[i],
+             cfg_.lock_engage_time_s - kEngageTimeSlack_s)) {
+      meas_window_held_[i] = true;
+    }
     // A new request means the difference is back inside the window: a silently engaged
     // lock would hold it at 0, so the lock did not engage under the earlier request.
     if (pending && out.lock_request[i] && std::isnan(requested_since_s_[i])) {
@@ -117,8 +133,39 @@ bool Supervisor::lock_switch_silent(const SupervisorInput& in,
     const bool coupled =
         pending && could_have_engaged_[i] && std::abs(in.est_omega(d + 1)) < cfg_.omega_lb_radps;
     if (held(coupled, in.t_s, coupled_since_s_[i], cfg_.lock_switch_timeout_s)) silent = true;
+    // window_entry_faults: a differential this phase synchronizes whose measured difference
+    // has not once been inside the window for lock_switch_timeout_s will not lock.
+    const bool this_phase = phase_ == Phase::sync_ia ? d == kIa : d != kIa;
+    if (cfg_.window_entry_faults && pending && this_phase) {
+      if (in_window(diff[i])) entered_[i] = true;
+      if (!entered_[i] && in.t_s - phase_start_s_ >= cfg_.lock_switch_timeout_s &&
+          found == AbortReason::none) {
+        found = AbortReason::not_synchronized;
+      }
+    }
+    if (silent) {
+      const bool evidence = !cfg_.window_entry_faults || meas_window_held_[i];
+      const AbortReason r =
+          evidence ? AbortReason::lock_switch_fault : AbortReason::not_synchronized;
+      if (found != AbortReason::lock_switch_fault) found = r;
+    }
   }
-  return silent;
+  return found;
+}
+
+bool Supervisor::spin_gone(const SupervisorInput& in,
+                           const std::array<double, kDifferentials>& diff) noexcept {
+  const auto& b = in.brake_command_Nm;
+  // Brake torque difference along each difference (front minus rear axle, left minus right
+  // wheel): positive when the brakes slow the side that was ahead at activation.
+  const std::array<double, kDifferentials> db{b[0] + b[1] - b[2] - b[3], b[0] - b[1], b[2] - b[3]};
+  bool gone = true;
+  for (int d = 0; d < kDifferentials; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    if (in.lock_engaged[i]) continue;
+    gone = gone && std::abs(diff[i]) < cfg_.omega_controller_radps && spin_sign_[i] * db[i] <= 0.0;
+  }
+  return held(gone, in.t_s, spin_gone_since_s_, cfg_.spin_gone_time_s);
 }
 
 bool Supervisor::in_window(double diff) const noexcept {
@@ -154,6 +201,7 @@ void Supervisor::fill_outputs(const SupervisorInput& in, SupervisorOutput& out) 
   out.controlling = phase_ == Phase::sync_ia || phase_ == Phase::sync_iw;
   out.t_active_s = out.controlling ? in.t_s - t_start_s_ : 0.0;
   out.driver_hold_Nm = driver_hold_Nm_;
+  out.driver_speed_mps = driver_speed_mps_;
 
   const double gain = (1.0 + cfg_.kappa_ref) / r_m_;
   out.ref.setZero();
@@ -218,6 +266,9 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept
       t_start_s_ = in.t_s;
       driver_hold_Nm_ = have_last_driver_ ? last_driver_request_Nm_ : in.driver_engine_request_Nm;
       latch_signs(in.est_omega);
+      for (int d = 0; d < kDifferentials; ++d)
+        spin_sign_[static_cast<std::size_t>(d)] = sign_of(in.est_omega(d + 1));
+      driver_speed_mps_ = in.est_speed_mps;
       phase_ = in.lock_engaged[kIa] ? Phase::sync_iw : Phase::sync_ia;
     }
   }
@@ -231,15 +282,27 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept
     phase_ = Phase::aborted;
     reason_ = AbortReason::timeout;
   }
+  if ((phase_ == Phase::sync_ia || phase_ == Phase::sync_iw) && cfg_.spin_gone_time_s > 0.0 &&
+      spin_gone(in, diff)) {
+    phase_ = Phase::aborted;
+    reason_ = AbortReason::spin_gone;
+  }
+  if (phase_ != last_phase_) {  // a synchronization phase begins: nothing entered yet
+    phase_start_s_ = in.t_s;
+    entered_.fill(false);
+    last_phase_ = phase_;
+  }
   if (std::isfinite(in.driver_engine_request_Nm)) {
     last_driver_request_Nm_ = in.driver_engine_request_Nm;
     have_last_driver_ = true;
   }
   fill_outputs(in, out);
-  if (out.controlling && lock_switch_silent(in, out)) {
-    phase_ = Phase::aborted;
-    reason_ = AbortReason::lock_switch_fault;
-    fill_outputs(in, out);
+  if (out.controlling) {
+    if (const AbortReason r = lock_switch_silent(in, out, diff); r != AbortReason::none) {
+      phase_ = Phase::aborted;
+      reason_ = r;
+      fill_outputs(in, out);
+    }
   }
   // Never a lock request for an open differential outside the engagement window, and
   // none at all for an open one unless synchronizing (after an abort or when done only the

@@ -24,7 +24,9 @@
 // reporting, or a differential turning together for lock_switch_timeout_s after a request
 // was held lock_engage_time_s, long enough for the clutch to engage, with the switch
 // silent), actuator_fault (from the ECU's actuator monitor), controller_fault (reported by the
-// caller through abort()).
+// caller through abort()). Driver supervision (SupervisorConfig, off in the thesis): spin_gone
+// (the spin-out ended; the locks are not forced), not_synchronized (the lock-switch check
+// fired but the measured difference never held the window).
 //
 // References (3.1)/(3.71): ω_avg_ref = (1 + κ_ref) v̂ / r with rate (1 + κ_ref) a / r (3.72);
 // each difference reference is ±omega_ref on the side chosen by the policy at activation:
@@ -49,6 +51,8 @@ struct SupervisorInput {
   Eigen::Vector4d est_omega = Eigen::Vector4d::Zero();  ///< [avg, ia, iwf, iwr]
   double est_speed_mps = 0.0;
   double est_accel_mps2 = 0.0;
+  /// Brake requests the ECU commanded at the previous tick (spin_gone_time_s).
+  std::array<double, kDrivenWheels> brake_command_Nm{};
 };
 
 struct SupervisorOutput {
@@ -59,7 +63,8 @@ struct SupervisorOutput {
   Eigen::Vector4d ref = Eigen::Vector4d::Zero();  ///< [avg, ia, iwf, iwr]
   double ref_avg_rate = 0.0;
   double t_active_s = 0.0;
-  double driver_hold_Nm = 0.0;  ///< driver's request latched just before activation
+  double driver_hold_Nm = 0.0;    ///< driver's request latched just before activation
+  double driver_speed_mps = 0.0;  ///< estimated speed at activation (driver_speed_bound_mps)
 };
 
 class Supervisor {
@@ -83,8 +88,13 @@ class Supervisor {
   void latch_signs(const Eigen::Vector4d& est) noexcept;
   /// Plausibility between signals; returns the fault found this tick (or none).
   AbortReason check_plausibility(const SupervisorInput& in) noexcept;
-  /// Lock-switch supervision after the outputs of this tick are known.
-  bool lock_switch_silent(const SupervisorInput& in, const SupervisorOutput& out) noexcept;
+  /// Lock-switch supervision after the outputs of this tick are known: lock_switch_fault,
+  /// not_synchronized (window_entry_faults, never in the measured window) or none.
+  AbortReason lock_switch_silent(const SupervisorInput& in, const SupervisorOutput& out,
+                                 const std::array<double, kDifferentials>& diff) noexcept;
+  /// spin_gone_time_s: true once the spin-out has been gone for that long.
+  bool spin_gone(const SupervisorInput& in,
+                 const std::array<double, kDifferentials>& diff) noexcept;
   void fill_outputs(const SupervisorInput& in, SupervisorOutput& out) const noexcept;
   bool in_window(double diff) const noexcept;
 
@@ -106,6 +116,15 @@ class Supervisor {
   std::array<double, kDifferentials> requested_since_s_{};
   std::array<double, kDifferentials> coupled_since_s_{};
   std::array<bool, kDifferentials> could_have_engaged_{};
+  // Driver supervision (issue 16 item 3).
+  std::array<double, kDifferentials> spin_sign_{1.0, 1.0, 1.0};  ///< est. sign at activation
+  double spin_gone_since_s_ = 0.0;
+  double driver_speed_mps_ = 0.0;
+  std::array<double, kDifferentials> meas_window_since_s_{};  ///< requested, measured in window
+  std::array<bool, kDifferentials> meas_window_held_{};       ///< ... for lock_engage_time_s
+  std::array<bool, kDifferentials> entered_{};  ///< measured in the window in this phase
+  double phase_start_s_ = 0.0;
+  Phase last_phase_ = Phase::inactive;
   bool have_last_wheels_ = false;
 };
 

@@ -120,6 +120,11 @@ SupervisorConfig read_supervisor(const ConfigTable& t) {
   c.lock_switch_timeout_s = t.number("lock_switch_timeout_s", c.lock_switch_timeout_s, time);
   c.lock_engage_time_s = t.number("lock_engage_time_s", c.lock_engage_time_s,
                                   NumberRule::closed(0.0, 5.0, "clutch.t_engage_s's range"));
+  c.spin_gone_time_s = t.number("spin_gone_time_s", c.spin_gone_time_s,
+                                NumberRule::closed(0.0, kTime, "a time, 0 for off"));
+  c.driver_speed_bound_mps = t.number("driver_speed_bound_mps", c.driver_speed_bound_mps,
+                                      NumberRule::closed(0.0, 100.0, "a speed, 0 for off"));
+  c.window_entry_faults = t.boolean("window_entry_faults", c.window_entry_faults);
   t.finish();
   return c;
 }
@@ -220,6 +225,9 @@ void write_supervisor(const SupervisorConfig& c, toml::table& t) {
   t.insert_or_assign("wheel_stuck_time_s", c.wheel_stuck_time_s);
   t.insert_or_assign("lock_switch_timeout_s", c.lock_switch_timeout_s);
   t.insert_or_assign("lock_engage_time_s", c.lock_engage_time_s);
+  t.insert_or_assign("spin_gone_time_s", c.spin_gone_time_s);
+  t.insert_or_assign("driver_speed_bound_mps", c.driver_speed_bound_mps);
+  t.insert_or_assign("window_entry_faults", c.window_entry_faults);
 }
 
 void write_lqr(const LqrTuning& c, toml::table& t) {

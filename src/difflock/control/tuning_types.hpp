@@ -105,6 +105,31 @@ struct SupervisorConfig {
   /// silent lock only after a request was held that long: before, the lock cannot have
   /// engaged, and an open differential whose wheels roll together is no fault.
   double lock_engage_time_s = 0.2;
+  // Driver supervision (issue 16 item 3). Departures from the thesis, each off (0 / false)
+  // by default and in the study's reproduction profile; the study's departure
+  // "driver_supervision" switches all three on (spin_gone_time_s = 1 s, bound 0.5 m/s).
+  /// supervisor.spin_gone_time_s: end a synchronization without forcing the locks
+  /// (AbortReason::spin_gone) once, for this long without a break, every open
+  /// differential's measured difference is below omega_controller_radps and the brakes
+  /// do not hold back the side that spun at activation (sign of the estimated difference
+  /// then times the brake-torque difference commanded at the previous tick <= 0): the
+  /// wheels no longer spin out, and a difference the controller keeps in the window is
+  /// one it creates itself. 0: off (the thesis forces all three locks).
+  double spin_gone_time_s = 0.0;
+  /// supervisor.driver_speed_bound_mps: while synchronizing, the engine's upper limit is
+  /// lowered to the driver's live request as the estimated speed rises from v_d + b/2 to
+  /// v_d + b (b this bound, v_d the estimated speed at activation: the ECU knows no set
+  /// speed, and the driver was holding v_d), so the ECU never drives the truck faster than
+  /// the driver asks by more than b. 0: off (the thesis's engine limits of EngineMode).
+  double driver_speed_bound_mps = 0.0;
+  /// supervisor.window_entry_faults: a silent lock switch (lock_switch_fault) needs a
+  /// request held while the MEASURED difference stayed inside the window for
+  /// lock_engage_time_s (the clutch sees the wheels, not the estimate); without that the
+  /// same check ends in AbortReason::not_synchronized. So does a differential that the
+  /// current phase synchronizes whose measured difference has not once been inside the
+  /// window for lock_switch_timeout_s (it will not lock; the thesis waits for timeout_s).
+  /// false: issue 7's check on the estimate alone (a lagging estimate in the window counts).
+  bool window_entry_faults = false;
 };
 
 struct LqrTuning {

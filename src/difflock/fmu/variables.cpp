@@ -121,7 +121,8 @@ Table build() {
   t.integer(
       "abort_reason", out,
       "why a synchronization was aborted: 0 none, 1 timeout, 2 wheel_speed_fault, "
-      "3 speed_fault, 4 lock_switch_fault, 5 actuator_fault, 6 controller_fault",
+      "3 speed_fault, 4 lock_switch_fault, 5 actuator_fault, 6 controller_fault, "
+      "7 spin_gone, 8 not_synchronized",
       [](const Slots& s) { return static_cast<double>(static_cast<int>(s.out.abort_reason)); },
       nullptr);
 

@@ -37,6 +37,10 @@ const char* abort_reason_name(control::AbortReason r) noexcept {
       return "actuator_fault";
     case R::controller_fault:
       return "controller_fault";
+    case R::spin_gone:
+      return "spin_gone";
+    case R::not_synchronized:
+      return "not_synchronized";
   }
   return "unknown";
 }

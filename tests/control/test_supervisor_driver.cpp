@@ -1,0 +1,208 @@
+// Driver supervision (issue 16 item 3), at the supervisor: the three options of
+// SupervisorConfig, each off by default (the thesis), each with its invariant:
+//  - spin_gone_time_s: a synchronization whose spin-out has gone (measured differences
+//    below the activation threshold, the brakes not holding the spun side back) ends with
+//    AbortReason::spin_gone after exactly that time, requesting no lock it had not got;
+//    one whose brakes still hold a spinning wheel back never does;
+//  - window_entry_faults: the silent-lock-switch check ends in not_synchronized, never
+//    lock_switch_fault, when the measured difference never held the window (an estimate
+//    inside it while the wheels are not); with the measured difference inside the window
+//    long enough for the clutch, a silent switch is still a lock_switch_fault;
+//  - the latched driver speed (driver_speed_bound_mps; the engine limit itself is
+//    checked in closed loop, tests/sim/test_driver_supervision.cpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "difflock/control/supervisor.hpp"
+#include "difflock/control/tuning.hpp"
+
+namespace dc = difflock::control;
+
+namespace {
+
+constexpr double kR = 0.5;
+constexpr double kTs = 0.01;
+
+/// Wheel speeds with the given measured differences [ia, iw_front, iw_rear] on a truck at
+/// v; the estimate sees `est` (the same unless given).
+dc::SupervisorInput input(double t, double v, std::array<double, 3> meas,
+                          std::array<double, 3> est) {
+  dc::SupervisorInput in;
+  in.t_s = t;
+  const double avg = 1.1 * v / kR;
+  const auto [a, f, r] = meas;
+  in.wheel_speed_radps = {avg + a / 2 + f / 2, avg + a / 2 - f / 2, avg - a / 2 + r / 2,
+                          avg - a / 2 - r / 2};
+  for (int i = 0; i < 4; ++i)  // sensor noise: no two readings bitwise equal
+    in.wheel_speed_radps[static_cast<std::size_t>(i)] += 1e-3 * std::sin(37.0 * t + i);
+  in.speed_mps = v;
+  in.est_omega << avg, est[0], est[1], est[2];
+  in.est_speed_mps = v;
+  in.driver_engine_request_Nm = 1000.0;
+  return in;
+}
+
+dc::SupervisorInput input(double t, double v, std::array<double, 3> d) {
+  return input(t, v, d, d);
+}
+
+struct Ending {
+  dc::SupervisorOutput out;
+  double t_s = 0.0;
+  double t_active_s = 0.0;
+};
+
+/// Activates on a 5 rad/s front-wheel spin (iw_front +, so wheel 1 is ahead), then from
+/// t = 0.5 s the spin is gone: every difference 0.85 rad/s (in the window, so the locks are
+/// requested but the switches stay silent) with `brakes` commanded.
+Ending release_case(const dc::SupervisorConfig& c, std::array<double, 4> brakes, double seconds) {
+  dc::Supervisor s(c, kR);
+  Ending e;
+  double t_activation = 0.0;
+  for (int k = 0; k * kTs <= seconds; ++k) {
+    const double t = k * kTs;
+    const bool spinning = t < 0.5;
+    auto in = input(t, 5.0, spinning ? std::array{2.5, 5.0, 0.1} : std::array{0.85, 0.85, 0.85});
+    if (!spinning) in.brake_command_Nm = brakes;
+    const dc::Phase before = s.phase();
+    s.step(in, e.out);
+    if (before == dc::Phase::inactive && e.out.phase != dc::Phase::inactive) t_activation = t;
+    e.t_s = t;
+    e.t_active_s = t - t_activation;
+    if (e.out.phase == dc::Phase::aborted) break;
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST(DriverSupervision, OffByDefault) {
+  const dc::SupervisorConfig c;
+  EXPECT_EQ(c.spin_gone_time_s, 0.0);
+  EXPECT_EQ(c.driver_speed_bound_mps, 0.0);
+  EXPECT_FALSE(c.window_entry_faults);
+}
+
+TEST(DriverSupervision, ReleasesWithoutForcingOnceTheSpinIsGoneForTheStatedTime) {
+  dc::SupervisorConfig c;
+  c.spin_gone_time_s = 1.0;
+  c.lock_switch_timeout_s = 10.0;  // the silent switches must not end it first
+  // Brakes on the wheels that were behind (2 and the rear axle): the controller creating
+  // the difference, not holding a spin back.
+  const Ending e = release_case(c, {0.0, 800.0, 400.0, 400.0}, 5.0);
+  ASSERT_EQ(e.out.phase, dc::Phase::aborted);
+  EXPECT_EQ(e.out.abort_reason, dc::AbortReason::spin_gone);
+  // Gone from t = 0.5 s on: released 1 s later (one tick of slack for the timer start).
+  EXPECT_NEAR(e.t_s, 1.5, kTs + 1e-9);
+  EXPECT_FALSE(e.out.controlling);
+  for (bool r : e.out.lock_request)
+    EXPECT_FALSE(r);  // no lock had engaged: none stays requested
+  // Without brakes at all the spin is as gone.
+  EXPECT_EQ(release_case(c, {0.0, 0.0, 0.0, 0.0}, 5.0).out.abort_reason,
+            dc::AbortReason::spin_gone);
+}
+
+TEST(DriverSupervision, KeepsSynchronizingWhileTheBrakesHoldASpinBack) {
+  dc::SupervisorConfig c;
+  c.spin_gone_time_s = 1.0;
+  c.lock_switch_timeout_s = 10.0;
+  c.timeout_s = 4.0;
+  // Brake on wheel 1, the one that spun: the difference stays small because the
+  // controller holds it back, so the spin-out is still there.
+  const Ending e = release_case(c, {900.0, 0.0, 0.0, 0.0}, 6.0);
+  EXPECT_EQ(e.out.abort_reason, dc::AbortReason::timeout);
+  // And the option off: the thesis's supervisor forces on to its timeout.
+  dc::SupervisorConfig off = c;
+  off.spin_gone_time_s = 0.0;
+  EXPECT_EQ(release_case(off, {0.0, 800.0, 400.0, 400.0}, 6.0).out.abort_reason,
+            dc::AbortReason::timeout);
+}
+
+TEST(DriverSupervision, LatchesTheSpeedAtActivation) {
+  dc::Supervisor s(dc::SupervisorConfig{}, kR);
+  dc::SupervisorOutput out;
+  s.step(input(0.0, 4.0, {0.0, 0.0, 0.0}), out);
+  EXPECT_EQ(out.driver_speed_mps, 0.0);
+  s.step(input(kTs, 4.5, {0.0, 5.0, 0.0}), out);  // activation
+  ASSERT_TRUE(out.controlling);
+  EXPECT_EQ(out.driver_speed_mps, 4.5);
+  s.step(input(2 * kTs, 6.0, {0.0, 5.0, 0.0}), out);
+  EXPECT_EQ(out.driver_speed_mps, 4.5);
+}
+
+namespace {
+
+/// A lock request held on the estimate (inside the window) while the measured difference
+/// is `meas_iwf` on the front axle; every switch silent. Returns the ending.
+dc::SupervisorOutput silent_switch_case(bool window_entry_faults, double meas_iwf) {
+  dc::SupervisorConfig c;
+  c.window_entry_faults = window_entry_faults;
+  c.timeout_s = 10.0;
+  dc::Supervisor s(c, kR);
+  dc::SupervisorOutput out;
+  for (int k = 0; k < 1000 && out.phase != dc::Phase::aborted; ++k) {
+    const double t = k * kTs;
+    // IA locked from the start: synchronizing the IW pair, both alike.
+    auto in = k == 0 ? input(t, 5.0, {0.0, 5.0, 5.0})
+                     : input(t, 5.0, {0.0, meas_iwf, meas_iwf}, {0.0, 0.85, 0.85});
+    in.lock_engaged[0] = true;
+    s.step(in, out);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(DriverSupervision, NoLockSwitchFaultWithoutWindowEntry) {
+  // The estimate sits in the window; the wheels (measured) are 3 rad/s apart: the clutch
+  // cannot engage, so its silent switch proves nothing.
+  const auto off = silent_switch_case(false, 3.0);
+  EXPECT_EQ(off.abort_reason, dc::AbortReason::lock_switch_fault);  // the thesis-era check
+  const auto on = silent_switch_case(true, 3.0);
+  EXPECT_EQ(on.abort_reason, dc::AbortReason::not_synchronized);
+  EXPECT_FALSE(on.controlling);
+  EXPECT_FALSE(on.lock_request[1]);
+}
+
+TEST(DriverSupervision, ADifferenceThatNeverEntersTheWindowEndsNotSynchronized) {
+  // Neither the estimate nor the wheels ever reach the window (a standing error above it):
+  // no lock request at all, so the thesis's supervisor waits for its timeout.
+  for (bool on : {false, true}) {
+    dc::SupervisorConfig c;
+    c.window_entry_faults = on;
+    c.timeout_s = 10.0;
+    dc::Supervisor s(c, kR);
+    dc::SupervisorOutput out;
+    double t = 0.0;
+    for (int k = 0; k < 2000 && out.phase != dc::Phase::aborted; ++k) {
+      t = k * kTs;
+      auto in = input(t, 5.0, {0.0, k == 0 ? 5.0 : 1.8, 1.8});
+      in.lock_engaged[0] = true;
+      s.step(in, out);
+    }
+    EXPECT_EQ(out.abort_reason, on ? dc::AbortReason::not_synchronized : dc::AbortReason::timeout);
+    EXPECT_NEAR(t, on ? c.lock_switch_timeout_s : c.timeout_s, 2 * kTs);
+  }
+}
+
+TEST(DriverSupervision, SilentSwitchAfterWindowEntryIsStillAFault) {
+  // Measured difference inside the window all along: the clutch had every chance.
+  EXPECT_EQ(silent_switch_case(true, 0.85).abort_reason, dc::AbortReason::lock_switch_fault);
+}
+
+TEST(DriverSupervision, KeysAreReadValidatedAndWritten) {
+  const difflock::ConfigDocument doc = difflock::parse_config_string(
+      "[supervisor]\nspin_gone_time_s = 1.5\ndriver_speed_bound_mps = 0.5\n"
+      "window_entry_faults = true\n",
+      "<test>");
+  const difflock::ConfigTable root(doc);
+  const dc::SupervisorConfig c = dc::read_supervisor(root.table("supervisor"));
+  EXPECT_EQ(c.spin_gone_time_s, 1.5);
+  EXPECT_EQ(c.driver_speed_bound_mps, 0.5);
+  EXPECT_TRUE(c.window_entry_faults);
+  const difflock::ConfigDocument bad =
+      difflock::parse_config_string("[supervisor]\ndriver_speed_bound_mps = -1.0\n", "<test>");
+  EXPECT_THROW(dc::read_supervisor(difflock::ConfigTable(bad).table("supervisor")),
+               difflock::InputError);
+}
