@@ -21,3 +21,5 @@ difflock_add_test(NAME test_study_cli SOURCES test_sweep_cli.cpp LIBS nlohmann_j
 add_dependencies(test_study_cli difflock_cli)
 difflock_add_test(NAME test_study_sim_run SOURCES test_sim_run.cpp LIBS difflock::study)
 difflock_add_test(NAME test_study_reproduction SOURCES test_reproduction.cpp LIBS difflock::study difflock::linalg)
+# Robustness campaign and authority map (issue 16): Wilson interval, plan, thread counts.
+difflock_add_test(NAME test_study_robustness SOURCES test_robustness.cpp LIBS difflock::study)

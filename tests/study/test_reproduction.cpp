@@ -42,6 +42,10 @@ void expect_thesis_options(const toml::table& t, const std::string& label) {
   EXPECT_EQ(t["lqr"]["integral_clamp"].value<bool>(), false) << label;
   EXPECT_EQ(t["engine"]["limit_reference"].value<std::string>(), "held") << label;
   EXPECT_EQ(num(t, "smc", "phi_radps"), 0.25) << label;  // Table 4.3
+  // Driver supervision (issue 16 item 3) off: the thesis forces every lock.
+  EXPECT_EQ(num(t, "supervisor", "spin_gone_time_s"), 0.0) << label;
+  EXPECT_EQ(num(t, "supervisor", "driver_speed_bound_mps"), 0.0) << label;
+  EXPECT_EQ(t["supervisor"]["window_entry_faults"].value<bool>(), false) << label;
   EXPECT_EQ(num(t, "smc", "q1"), 1.0) << label;
   EXPECT_EQ(num(t, "smc", "q2"), 1e3) << label;
   EXPECT_EQ(num(t, "smc", "q3"), 1.0) << label;

@@ -37,9 +37,10 @@ TEST(StudyPlan, EveryPartOfIssue6) {
   // 3 controllers x 125 x 2 roads + 4 modes x 125 x 2 roads + 3 x 2 representative
   // + 1 estimator + 10 x 6 brake settings x 2 roads; the same sweeps and modes for each of
   // the two reproductions (printed and bandwidth grids); the departures: 2 roads x 125 x
-  // (LQR feedforward, LQR clamp, SMC phi, limit-only reference, rescaled LQR and MPC grids).
+  // (LQR feedforward, LQR clamp, SMC phi, limit-only reference, the three driver-supervision
+  // options on the three controllers, rescaled LQR and MPC grids).
   EXPECT_EQ(plan.specs.size(), 750U + 1000U + 6U + 1U + 120U + 2U * (750U + 1000U) +
-                                   2U * 125U * (1U + 1U + 1U + 1U + 2U));
+                                   2U * 125U * (1U + 1U + 1U + 1U + 9U + 2U));
   std::set<std::string> labels;
   std::size_t next = 0;
   for (const auto& p : plan.parts) {
@@ -113,7 +114,7 @@ TEST(StudyPlan, WritesTheLayoutTheReportReads) {
   EXPECT_EQ(study["jobs"], 2);
   EXPECT_EQ(study["brake_actuator"]["lag_key"], "truck.brake_lag_s");
   // The report's departures table and grid spans come from here.
-  ASSERT_EQ(study["departures"].size(), 5U);
+  ASSERT_EQ(study["departures"].size(), 8U);  // issue 14 five, issue 16 three
   EXPECT_EQ(study["departures"][0]["option"], "lqr.feedforward");
   EXPECT_EQ(study["departures"][0]["pairs"][0]["without"],
             "reproduction/printed/sweeps/split_mu/lqr");

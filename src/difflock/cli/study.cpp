@@ -15,6 +15,7 @@
 #include "difflock/cli/report_runner.hpp"
 #include "difflock/cli/sweep_support.hpp"
 #include "difflock/common/output_dir.hpp"
+#include "difflock/study/robustness.hpp"
 #include "difflock/study/sim_run.hpp"
 #include "difflock/study/study.hpp"
 #include "difflock/study/thread_pool.hpp"
@@ -32,7 +33,10 @@ struct StudyOptions {
 int run_study(const StudyOptions& o) {
   StagedOutputDir out(o.out, output_request("study", o.force));
   const study::StudyDefinition def;
-  const study::StudyPlan plan = study::make_study_plan(out.staging(), def);
+  const study::RobustnessDefinition rob;
+  study::StudyPlan plan = study::make_study_plan(out.staging(), def);
+  study::write_robustness_roads(out.staging(), rob);
+  study::append_robustness_campaign(plan, out.staging(), rob);
   const auto run = study::simulator_run_function();
 
   InterruptGuard interrupt;
@@ -40,7 +44,23 @@ int run_study(const StudyOptions& o) {
   opt.jobs = study::resolve_jobs(o.jobs);
   opt.cancel = &interrupt.flag();
   opt.progress = progress_printer("study");
-  const auto r = study::run_sweep(plan.specs, run, opt);
+  auto r = study::run_sweep(plan.specs, run, opt);
+  // Second stage: the authority map of the campaign's best variant (robustness.hpp).
+  study::RobustnessVariant best;
+  double authority_wall_s = 0.0;
+  if (!r.cancelled) {
+    best = study::best_variant(plan, r.metrics, rob);
+    const std::size_t first = plan.specs.size();
+    study::append_authority_map(plan, out.staging(), rob, best);
+    const std::vector<study::RunSpec> more(plan.specs.begin() + static_cast<std::ptrdiff_t>(first),
+                                           plan.specs.end());
+    auto r2 = study::run_sweep(more, run, opt);
+    authority_wall_s = r2.wall_s;
+    r.wall_s += r2.wall_s;
+    r.cancelled = r2.cancelled;
+    r.completed += r2.completed;
+    r.metrics.insert(r.metrics.end(), r2.metrics.begin(), r2.metrics.end());
+  }
   if (r.cancelled) {
     std::cerr << "\ndifflock study: interrupted after " << r.completed << " of "
               << plan.specs.size() << " runs; nothing written, " << out.target().string()
@@ -52,6 +72,9 @@ int run_study(const StudyOptions& o) {
                           {"jobs", opt.jobs},
                           {"simulation_wall_s", r.wall_s},
                           {"runs_per_s", runs_per_s}};
+  manifest["robustness"] =
+      study::write_robustness_outputs(out.staging(), plan, r.metrics, rob, best);
+  manifest["robustness"]["authority_wall_s"] = authority_wall_s;
   study::write_study_outputs(out.staging(), plan, r.metrics, study::coupling_data(def), manifest);
   out.commit();
   std::size_t ok = 0;

@@ -30,5 +30,5 @@ ${_entries}  };
 " @ONLY)
 
 difflock_add_module(NAME study
-  SOURCES pareto.cpp grid.cpp bandwidth.cpp thread_pool.cpp sweep.cpp study.cpp sim_run.cpp ${_generated}
+  SOURCES pareto.cpp grid.cpp bandwidth.cpp thread_pool.cpp sweep.cpp study.cpp sim_run.cpp robustness.cpp ${_generated}
   DEPS difflock::common difflock::control difflock::estimation difflock::driveline difflock::plant difflock::sim tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)

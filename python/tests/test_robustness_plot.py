@@ -1,0 +1,62 @@
+"""difflock.plot.robustness on a synthetic robustness/ directory (issue 16 items 4, 5).
+
+Loaded by file path, so the test needs neither the native module nor the package's
+__init__ files (python/difflock/__init__.py belongs to the Python API)."""
+
+import importlib.util
+import os
+import tempfile
+import unittest
+from pathlib import Path
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+_PATH = Path(__file__).resolve().parents[1] / "difflock" / "plot" / "robustness.py"
+_spec = importlib.util.spec_from_file_location("difflock_plot_robustness", _PATH)
+robustness = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(robustness)
+
+SUMMARY = """class,variant,controller,runs,activated,synchronized,released,success_rate,ci_lo,ci_hi,resolved_rate,within_limit_rate,median_t_sync_s,median_v_loss_mps,failures
+default,smc,smc,40,38,30,0,0.789,0.637,0.889,0.789,0.5,1.2,0.3,"timeout 8"
+default,smc+driver,smc,40,38,28,2,0.737,0.580,0.850,0.789,0.5,1.1,0.2,"aborted:spin_gone 2; timeout 8"
+random,smc,smc,100,95,70,0,0.737,0.641,0.814,0.737,0.4,1.5,0.4,"stopped 25"
+random,smc+driver,smc,100,95,66,4,0.695,0.597,0.777,0.737,0.4,1.4,0.3,"aborted:spin_gone 4; stopped 25"
+"""
+
+
+def _authority() -> str:
+    lines = ["dead_time_s,lag_s,rate_limit_Nm_per_s,runs,activated,within_limit,rate,ci_lo,"
+             "ci_hi,meets,meets_with_ci"]
+    for d in (0.0, 0.025, 0.05):
+        for lag in (0.01, 0.06, 0.15):
+            for rl in (5e4, 2e5):
+                rate = max(0.0, 1.0 - 4 * d - 2 * lag)
+                lines.append(f"{d},{lag},{rl},30,30,{round(30 * rate)},{rate},0,1,"
+                             f"{'true' if rate >= 0.95 else 'false'},false")
+    return "\n".join(lines) + "\n"
+
+
+class RobustnessFigures(unittest.TestCase):
+    def test_writes_both_figures(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            study = Path(tmp) / "study"
+            (study / "robustness").mkdir(parents=True)
+            (study / "robustness" / "summary.csv").write_text(SUMMARY)
+            (study / "robustness" / "authority.csv").write_text(_authority())
+            out = Path(tmp) / "figures"
+            paths = robustness.robustness_figures(study, out)
+            self.assertEqual([p.name for p in paths],
+                             ["robustness_campaign.png", "authority_map.png"])
+            for p in paths:
+                self.assertEqual(p.read_bytes()[:8], b"\x89PNG\r\n\x1a\n")
+                self.assertGreater(p.stat().st_size, 5000)
+            self.assertEqual(sorted(x.name for x in out.iterdir()),
+                             ["authority_map.png", "robustness_campaign.png"])  # no temporaries
+
+    def test_study_without_campaign_gives_nothing(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            self.assertEqual(robustness.robustness_figures(Path(tmp), Path(tmp) / "f"), [])
+            self.assertFalse((Path(tmp) / "f").exists())
+
+
+if __name__ == "__main__":
+    unittest.main()

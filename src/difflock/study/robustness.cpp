@@ -1,0 +1,489 @@
+#include "difflock/study/robustness.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+#include "difflock/common/output_dir.hpp"
+#include "difflock/plant/sensors.hpp"
+#include "difflock/plant/truck_params.hpp"
+#include "difflock/sim/sim_config.hpp"
+
+namespace difflock::study {
+namespace {
+
+constexpr const char* kRoadsDir = "robustness/roads";
+
+/// SplitMix64 (Steele, Lea, Flood 2014): a stateless hash of (seed, stream, i) gives
+/// independent, reproducible draws whatever order the runs are planned or executed in.
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+struct Draw {
+  std::uint64_t state;
+  double uniform() {  // [0, 1)
+    state = splitmix(state);
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  std::size_t pick(std::size_t n) {
+    return std::min(n - 1, static_cast<std::size_t>(uniform() * static_cast<double>(n)));
+  }
+};
+
+std::uint64_t fnv(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+/// Short decimal text of a sampled value (6 significant digits, the runs.csv column).
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string patch_file(const std::string& side, double length_m) {
+  return "patch_" + side + "_" + num(length_m) + "m.csv";
+}
+
+/// The gear whose engine speed at `v_mps` is nearest 1500 rpm (the built-in truck).
+int gear_for(double v_mps) {
+  const plant::TruckParams t;
+  int best = 1;
+  double best_err = 1e300;
+  for (std::size_t g = 0; g < t.gear_ratios.size(); ++g) {
+    const double rpm = v_mps / t.wheel_radius_m * t.ia_ratio * t.iw_ratio * t.transfer_case_ratio *
+                       t.gear_ratios[g] * 60.0 / (2.0 * std::numbers::pi);
+    const double err = std::abs(rpm - 1500.0);
+    if (err < best_err) {
+      best_err = err;
+      best = static_cast<int>(g) + 1;
+    }
+  }
+  return best;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+bool is_number(const nlohmann::json& m, const char* key) {
+  const auto it = m.find(key);
+  return it != m.end() && it->is_number();
+}
+
+struct Tally {
+  std::size_t runs = 0, activated = 0, synchronized = 0, released = 0, within = 0;
+  std::vector<double> t_sync, v_loss;
+  std::map<std::string, std::size_t> failures;
+};
+
+Tally tally(const std::vector<nlohmann::json>& metrics, std::size_t first, std::size_t count,
+            double t_limit_s) {
+  Tally t;
+  for (std::size_t k = first; k < first + count; ++k) {
+    const auto& m = metrics[k];
+    ++t.runs;
+    const std::string failure =
+        m.contains("failure") && m["failure"].is_string() ? m["failure"].get<std::string>() : "";
+    if (failure == "never_activated" || !is_number(m, "t_start_s")) continue;
+    ++t.activated;
+    if (m.value("synchronized", false)) {
+      ++t.synchronized;
+      if (is_number(m, "t_sync_s")) {
+        const double ts = m["t_sync_s"].get<double>();
+        t.t_sync.push_back(ts);
+        if (ts <= t_limit_s) ++t.within;
+      }
+      if (is_number(m, "v_loss_mps")) t.v_loss.push_back(m["v_loss_mps"].get<double>());
+    } else {
+      if (failure == "aborted:spin_gone") ++t.released;
+      ++t.failures[failure.empty() ? "unknown" : failure];
+    }
+  }
+  return t;
+}
+
+std::string failures_text(const Tally& t) {
+  std::string s;
+  for (const auto& [reason, n] : t.failures) {
+    if (!s.empty()) s += "; ";
+    s += reason + " " + std::to_string(n);
+  }
+  return s;
+}
+
+std::string fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+const std::string kCampaign = "robustness/";
+
+}  // namespace
+
+Interval wilson_interval(std::size_t k, std::size_t n, double z) {
+  if (n == 0) return {0.0, 1.0};
+  const double nn = static_cast<double>(n);
+  const double p = static_cast<double>(k) / nn;
+  const double z2 = z * z;
+  const double denom = 1.0 + z2 / nn;
+  const double centre = (p + z2 / (2.0 * nn)) / denom;
+  const double half = z / denom * std::sqrt(p * (1.0 - p) / nn + z2 / (4.0 * nn * nn));
+  // The bound at an observed 0 or 1 is exactly 0 or 1 (the rounding of centre -+ half is not).
+  return {k == 0 ? 0.0 : std::max(0.0, centre - half), k == n ? 1.0 : std::min(1.0, centre + half)};
+}
+
+std::vector<RobustnessVariant> robustness_variants(const StudyDefinition& def,
+                                                   const RobustnessDefinition& rob) {
+  std::vector<RobustnessVariant> out;
+  for (const auto& c : sim::controller_names()) {
+    if (c == "none") continue;
+    const bool thesis =
+        std::find(def.controllers.begin(), def.controllers.end(), c) != def.controllers.end();
+    auto add = [&](const std::string& name, Overrides o) {
+      out.push_back({name, c, o});
+      for (const auto& x : rob.driver_supervision)
+        set_override(o, x.key, x.value);
+      out.push_back({name + "+driver", c, std::move(o)});
+    };
+    if (!thesis) {
+      add(c, {});  // a controller beyond the thesis: its library defaults
+      continue;
+    }
+    const auto study = expand_grid(study_grid(GridKind::rescaled, c));
+    add(c, study.at(def.representative_tuning));
+    Overrides printed = expand_grid(study_grid(GridKind::printed, c)).at(def.representative_tuning);
+    for (const auto& x : def.reproduction_overrides)
+      set_override(printed, x.key, x.value);
+    add(c + ":thesis", printed);
+  }
+  return out;
+}
+
+void write_robustness_roads(const std::filesystem::path& out_dir, const RobustnessDefinition& rob) {
+  const auto dir = out_dir / kRoadsDir;
+  std::filesystem::create_directories(dir);
+  // Dry approach to 20 m, a patch of ice-like µ = 0.1 on one side (wet asphalt µ = 0.82 on
+  // the other), then dry road on both sides; 1 cm ramps keep µ(d) continuous.
+  for (const char* side : {"left", "right"}) {
+    for (double len : rob.patch_lengths_m) {
+      const bool left = std::string(side) == "left";
+      auto row = [&](double d, double lo, double hi) {
+        return num(d) + "," + num(left ? lo : hi) + "," + num(left ? hi : lo) + "\n";
+      };
+      std::string text = "distance_m,mu_left,mu_right\n";
+      text += row(0.0, 1.0, 1.0);
+      text += row(20.0, 1.0, 1.0);
+      text += row(20.01, 0.1, 0.82);
+      text += row(20.0 + len, 0.1, 0.82);
+      text += row(20.01 + len, 1.0, 1.0);
+      text += row(1000.0, 1.0, 1.0);
+      write_file_atomically(dir / patch_file(side, len), text);
+    }
+  }
+}
+
+Overrides robustness_sample(const std::filesystem::path& out_dir, const RobustnessDefinition& rob,
+                            const std::string& stream, const BrakeClass& brakes, std::size_t i,
+                            std::string& scenario) {
+  Draw r{splitmix(rob.seed ^ fnv(stream)) ^ splitmix(static_cast<std::uint64_t>(i) + 1)};
+  Overrides o;
+  const double road = r.uniform();
+  if (road < 0.5) {
+    scenario = "gravel";
+    const auto s = static_cast<long long>(1000 + 2 * i);
+    o.push_back({"road.gravel_seed_left", std::to_string(s)});
+    o.push_back({"road.gravel_seed_right", std::to_string(s + 1)});
+  } else if (road < 0.8) {
+    scenario = "split-mu";
+    const char* low = r.uniform() < 0.5 ? "ice" : "snow";
+    const char* high = r.uniform() < 0.5 ? "wet" : "dry";
+    const bool mirrored = r.uniform() < 0.5;
+    o.push_back({"road.left_surface", mirrored ? high : low});
+    o.push_back({"road.right_surface", mirrored ? low : high});
+  } else {
+    scenario = "split-mu";
+    const char* side = r.uniform() < 0.5 ? "left" : "right";
+    const double len = rob.patch_lengths_m[r.pick(rob.patch_lengths_m.size())];
+    o.push_back({"road.type", "map"});
+    o.push_back({"road.map_file", (out_dir / kRoadsDir / patch_file(side, len)).string()});
+    o.push_back({"road.map_surface", "dry"});
+  }
+  const double v_kmh = r.uniform(10.0, 60.0);
+  const double grade_max = v_kmh <= 40.0 ? 10.0 : 10.0 - 5.0 * (v_kmh - 40.0) / 20.0;
+  o.push_back({"scenario.entry_speed_kmh", num(v_kmh)});
+  o.push_back({"scenario.gear", std::to_string(gear_for(v_kmh / 3.6))});
+  o.push_back({"road.grade_percent", num(r.uniform(0.0, grade_max))});
+  o.push_back({"truck.mass_kg", num(r.uniform(20000.0, 30000.0))});
+  const double noise = r.uniform(0.5, 2.0);
+  const plant::SensorParams sensors;
+  o.push_back({"sensors.wheel_speed_noise_radps", num(noise * sensors.wheel_speed_noise_radps)});
+  o.push_back({"sensors.speed_noise_mps", num(noise * sensors.speed_noise_mps)});
+  o.push_back({"sensors.seed", std::to_string(100 + i)});
+  const double dead = brakes.random ? r.uniform(0.0, 0.05) : brakes.dead_time_s;
+  const double lag = brakes.random ? r.uniform(0.01, 0.15) : brakes.lag_s;
+  // Dead times are whole plant steps (1 ms).
+  o.push_back({rob.dead_time_key, num(std::round(dead * 1000.0) / 1000.0)});
+  o.push_back({rob.lag_key, num(lag)});
+  return o;
+}
+
+void append_robustness_campaign(StudyPlan& plan, const std::filesystem::path& out_dir,
+                                const RobustnessDefinition& rob) {
+  const auto variants = robustness_variants(plan.definition, rob);
+  for (const auto& cls : rob.classes) {
+    std::vector<std::pair<std::string, Overrides>> samples;
+    for (std::size_t i = 0; i < cls.runs; ++i) {
+      std::string scenario;
+      Overrides o = robustness_sample(out_dir, rob, "campaign/" + cls.name, cls, i, scenario);
+      samples.emplace_back(scenario, std::move(o));
+    }
+    for (const auto& v : variants) {
+      plan.parts.push_back({kCampaign + cls.name + "/" + v.name, plan.specs.size(), 0, true});
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        Overrides o = samples[i].second;
+        for (const auto& x : v.overrides)
+          set_override(o, x.key, x.value);
+        char idx[32];
+        std::snprintf(idx, sizeof idx, "%03zu", i);
+        plan.specs.push_back({"robustness/" + cls.name + "/" + v.name + "/" + idx,
+                              samples[i].first,
+                              v.controller,
+                              std::move(o),
+                              {}});
+      }
+      plan.parts.back().count = plan.specs.size() - plan.parts.back().first;
+    }
+  }
+}
+
+RobustnessVariant best_variant(const StudyPlan& plan, const std::vector<nlohmann::json>& metrics,
+                               const RobustnessDefinition& rob) {
+  const auto variants = robustness_variants(plan.definition, rob);
+  const BrakeClass* random = nullptr;
+  for (const auto& c : rob.classes)
+    if (c.random) random = &c;
+  RobustnessVariant best = variants.front();
+  double best_rate = -1.0;
+  double best_t = 1e300;
+  for (const auto& v : variants) {
+    const std::string dir =
+        kCampaign + (random ? random->name : rob.classes.front().name) + "/" + v.name;
+    for (const auto& p : plan.parts) {
+      if (p.dir != dir) continue;
+      const Tally t = tally(metrics, p.first, p.count, rob.t_sync_limit_s);
+      // The map's own criterion: synchronized within the time limit; ties by median t_sync.
+      const double rate =
+          t.activated ? static_cast<double>(t.within) / static_cast<double>(t.activated) : 0.0;
+      const double tm = t.t_sync.empty() ? 1e300 : median(t.t_sync);
+      if (rate > best_rate || (rate == best_rate && tm < best_t)) {
+        best = v;
+        best_rate = rate;
+        best_t = tm;
+      }
+    }
+  }
+  return best;
+}
+
+void append_authority_map(StudyPlan& plan, const std::filesystem::path& out_dir,
+                          const RobustnessDefinition& rob, const RobustnessVariant& best) {
+  std::vector<std::pair<std::string, Overrides>> samples;
+  const BrakeClass any{"authority", rob.authority_runs, 0.0, 0.0, false};
+  for (std::size_t i = 0; i < rob.authority_runs; ++i) {
+    std::string scenario;
+    Overrides o = robustness_sample(out_dir, rob, "authority", any, i, scenario);
+    samples.emplace_back(scenario, std::move(o));
+  }
+  plan.parts.push_back({kCampaign + "authority", plan.specs.size(), 0, true});
+  for (double dead : rob.dead_time_s) {
+    for (double lag : rob.lag_s) {
+      for (double rate : rob.rate_limit_Nm_per_s) {
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+          Overrides o = samples[i].second;
+          for (const auto& x : best.overrides)
+            set_override(o, x.key, x.value);
+          set_override(o, rob.dead_time_key, num(dead));
+          set_override(o, rob.lag_key, num(lag));
+          set_override(o, rob.rate_key, num(rate));
+          char idx[32];
+          std::snprintf(idx, sizeof idx, "%03zu", i);
+          plan.specs.push_back({"robustness/authority/" + num(dead * 1e3) + "ms_" + num(lag * 1e3) +
+                                    "ms_" + num(rate) + "/" + idx,
+                                samples[i].first,
+                                best.controller,
+                                std::move(o),
+                                {}});
+        }
+      }
+    }
+  }
+  plan.parts.back().count = plan.specs.size() - plan.parts.back().first;
+}
+
+nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, const StudyPlan& plan,
+                                        const std::vector<nlohmann::json>& metrics,
+                                        const RobustnessDefinition& rob,
+                                        const RobustnessVariant& best) {
+  const auto dir = out_dir / "robustness";
+  std::filesystem::create_directories(dir);
+  nlohmann::json j;
+  j["seed"] = rob.seed;
+  j["best_variant"] = best.name;
+  j["t_sync_limit_s"] = rob.t_sync_limit_s;
+  j["required_rate"] = rob.required_rate;
+  j["driver_supervision"] = nlohmann::json::object();
+  for (const auto& o : rob.driver_supervision)
+    j["driver_supervision"][o.key] = o.value;
+
+  std::ostringstream csv;
+  std::ostringstream md;
+  csv << "class,variant,controller,runs,activated,synchronized,released,success_rate,ci_lo,ci_hi,"
+         "resolved_rate,within_limit_rate,median_t_sync_s,median_v_loss_mps,failures\n";
+  md << "# Robustness campaign (issue 16)\n\n"
+     << "Monte Carlo over roads, entry speed, grade, mass and sensor noise "
+     << "(src/difflock/study/robustness.hpp), seed " << rob.seed
+     << ". Success: synchronized, among the runs that activated; 95 % Wilson interval. "
+     << "Released: ended by supervisor.spin_gone_time_s (the spin-out was gone; not counted as a "
+     << "success, but the right ending after a short patch: `resolved` counts synchronized or "
+     << "released). "
+     << "Within: synchronized within " << num(rob.t_sync_limit_s) << " s. "
+     << "Driver supervision (+driver):";
+  for (const auto& o : rob.driver_supervision)
+    md << " `" << o.key << "=" << o.value << "`";
+  md << ".\n";
+  const auto variants = robustness_variants(plan.definition, rob);
+  for (const auto& cls : rob.classes) {
+    md << "\n## Brakes: " << cls.name;
+    if (cls.random)
+      md << " (dead time 0-50 ms, lag 10-150 ms)";
+    else
+      md << " (dead time " << num(cls.dead_time_s * 1e3) << " ms, lag " << num(cls.lag_s * 1e3)
+         << " ms)";
+    md << ", " << cls.runs << " samples per variant\n\n"
+       << "| variant | activated | synchronized | success [95 % CI] | released | resolved | "
+          "within | median t_sync (s) | median v_loss (m/s) | failures |\n"
+          "|---|---|---|---|---|---|---|---|---|---|\n";
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& v : variants) {
+      const std::string part_dir = kCampaign + cls.name + "/" + v.name;
+      for (const auto& p : plan.parts) {
+        if (p.dir != part_dir) continue;
+        const Tally t = tally(metrics, p.first, p.count, rob.t_sync_limit_s);
+        const double rate =
+            t.activated ? static_cast<double>(t.synchronized) / static_cast<double>(t.activated)
+                        : std::nan("");
+        const Interval ci = wilson_interval(t.synchronized, t.activated);
+        const double ts = median(t.t_sync);
+        const double vl = median(t.v_loss);
+        const double act = static_cast<double>(t.activated);
+        const double resolved =
+            t.activated ? static_cast<double>(t.synchronized + t.released) / act : std::nan("");
+        const double within = t.activated ? static_cast<double>(t.within) / act : std::nan("");
+        std::string fails = failures_text(t);
+        csv << cls.name << "," << v.name << "," << v.controller << "," << t.runs << ","
+            << t.activated << "," << t.synchronized << "," << t.released << ","
+            << format_double(rate) << "," << format_double(ci.lo) << "," << format_double(ci.hi)
+            << "," << format_double(resolved) << "," << format_double(within) << ","
+            << (std::isfinite(ts) ? format_double(ts) : "") << ","
+            << (std::isfinite(vl) ? format_double(vl) : "") << ",\"" << fails << "\"\n";
+        md << "| " << v.name << " | " << t.activated << " | " << t.synchronized << " | "
+           << fixed(rate, 3) << " [" << fixed(ci.lo, 3) << ", " << fixed(ci.hi, 3) << "] | "
+           << t.released << " | " << fixed(resolved, 3) << " | " << fixed(within, 3) << " | "
+           << fixed(ts, 2) << " | " << fixed(vl, 3) << " | " << fails << " |\n";
+        rows.push_back(
+            {{"variant", v.name}, {"activated", t.activated}, {"synchronized", t.synchronized}});
+      }
+    }
+    j["classes"][cls.name] = rows;
+  }
+
+  // Authority map.
+  std::ostringstream acsv;
+  acsv << "dead_time_s,lag_s,rate_limit_Nm_per_s,runs,activated,within_limit,rate,ci_lo,ci_hi,"
+          "meets,meets_with_ci\n";
+  md << "\n# Actuator authority map (issue 16 item 5)\n\n"
+     << "Variant `" << best.name << "` (the campaign's best in the random-brake class by the "
+     << "rate of activated runs synchronized within the limit), " << rob.authority_runs
+     << " sampled conditions per cell (the same in every cell). "
+     << "A cell meets the requirement when at least " << num(rob.required_rate * 100)
+     << " % of its activated runs synchronized within " << num(rob.t_sync_limit_s)
+     << " s (`yes`); `yes (CI)` when the Wilson lower bound is above it too.\n";
+  const StudyPart* amap = nullptr;
+  for (const auto& p : plan.parts)
+    if (p.dir == kCampaign + "authority") amap = &p;
+  nlohmann::json cells = nlohmann::json::array();
+  if (amap != nullptr) {
+    std::size_t k = amap->first;
+    const std::size_t n = rob.authority_runs;
+    for (double rate_limit : rob.rate_limit_Nm_per_s) {
+      md << "\n## Rate limit " << num(rate_limit) << " N m/s: rate within "
+         << num(rob.t_sync_limit_s) << " s [95 % CI]\n\n| dead time \\ lag |";
+      for (double lag : rob.lag_s)
+        md << " " << num(lag * 1e3) << " ms |";
+      md << "\n|---|";
+      for (std::size_t q = 0; q < rob.lag_s.size(); ++q)
+        md << "---|";
+      md << "\n";
+      for (std::size_t a = 0; a < rob.dead_time_s.size(); ++a) {
+        md << "| " << num(rob.dead_time_s[a] * 1e3) << " ms |";
+        for (std::size_t b = 0; b < rob.lag_s.size(); ++b) {
+          // Cells are laid out dead time, lag, rate limit (outer to inner).
+          std::size_t r = 0;
+          while (rob.rate_limit_Nm_per_s[r] != rate_limit)
+            ++r;
+          const std::size_t cell = (a * rob.lag_s.size() + b) * rob.rate_limit_Nm_per_s.size() + r;
+          const Tally t = tally(metrics, k + cell * n, n, rob.t_sync_limit_s);
+          const double rate = t.activated
+                                  ? static_cast<double>(t.within) / static_cast<double>(t.activated)
+                                  : std::nan("");
+          const Interval ci = wilson_interval(t.within, t.activated);
+          const bool meets = std::isfinite(rate) && rate >= rob.required_rate;
+          const bool meets_ci = ci.lo >= rob.required_rate;
+          acsv << format_double(rob.dead_time_s[a]) << "," << format_double(rob.lag_s[b]) << ","
+               << format_double(rate_limit) << "," << t.runs << "," << t.activated << ","
+               << t.within << "," << format_double(rate) << "," << format_double(ci.lo) << ","
+               << format_double(ci.hi) << "," << (meets ? "true" : "false") << ","
+               << (meets_ci ? "true" : "false") << "\n";
+          md << " " << fixed(rate, 2) << " [" << fixed(ci.lo, 2) << ", " << fixed(ci.hi, 2) << "]"
+             << (meets_ci ? " yes (CI)"
+                 : meets  ? " yes"
+                          : "")
+             << " |";
+          cells.push_back({{"dead_time_s", rob.dead_time_s[a]},
+                           {"lag_s", rob.lag_s[b]},
+                           {"rate_limit_Nm_per_s", rate_limit},
+                           {"activated", t.activated},
+                           {"within_limit", t.within},
+                           {"meets", meets}});
+        }
+        md << "\n";
+      }
+    }
+  }
+  j["authority"] = cells;
+  write_file_atomically(dir / "summary.csv", csv.str());
+  write_file_atomically(dir / "authority.csv", acsv.str());
+  write_file_atomically(dir / "report.md", md.str());
+  return j;
+}
+
+}  // namespace difflock::study
