@@ -1,6 +1,7 @@
 // `difflock study [--out DIR] [--jobs N]`: the whole thesis study with built-in defaults
-// (issue 6), then the report. Layout of DIR: src/difflock/study/study.hpp and the header
-// of python/difflock_report.py.
+// (issue 6) and the robustness campaign with its authority map (issue 16; a second stage,
+// since the map is for the campaign's best variant), then the report. Layout of DIR:
+// src/difflock/study/study.hpp and the header of python/difflock_report.py.
 //
 // Ctrl-C: the runs in flight finish, nothing is written, a previous DIR stays as it was.
 
@@ -97,7 +98,8 @@ void add_study(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "study",
       "Run the whole thesis study (sweeps, engine modes, representative runs, estimator, "
-      "coupling, brake-actuator map) and write the report");
+      "coupling, brake-actuator map, robustness campaign, actuator authority map) and write "
+      "the report");
   cmd->add_option("--out", o->out, "study directory")->capture_default_str();
   cmd->add_option("--jobs,-j", o->jobs, "worker threads (default: all cores)");
   cmd->add_flag("!--no-report", o->report, "skip the figures and report.html");
