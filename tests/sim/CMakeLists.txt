@@ -30,3 +30,7 @@ if(DIFFLOCK_SCIPY_PYTHON)
   set_tests_properties(trace_mat_scipy PROPERTIES TIMEOUT 120
                        ENVIRONMENT "DIFFLOCK_EXE=$<TARGET_FILE:difflock_cli>")
 endif()
+# Driver supervision in closed loop (issue 16 item 3): the speed bound on every tick, the
+# release after a short patch, every registered controller.
+difflock_add_test(NAME test_sim_driver_supervision SOURCES test_driver_supervision.cpp
+  LIBS difflock::sim difflock::test_support)
