@@ -31,7 +31,7 @@ from . import findings as F
 
 # The figure families in report order (modules of difflock.plot with figures()).
 FAMILIES = ("coupling", "roads", "estimator", "traces", "tradeoffs", "engine_modes",
-            "brake_actuator")
+            "brake_actuator", "robustness")
 
 # The study directory layout, shown at the end of report.html.
 LAYOUT = """ (written by `difflock study`; every part is optional here):
@@ -51,6 +51,9 @@ LAYOUT = """ (written by `difflock study`; every part is optional here):
   reproduction/<grid>/sweeps|engine_modes the same sweeps and modes in the reproduction
                                           profile (grid printed | bandwidth; issue 14)
   departures/<name>/<road>/<sweep>/       one departure switched on over reproduction/printed
+  robustness/summary.csv, authority.csv   the robustness campaign (issue 16): success per
+                                          controller variant and brake class; the actuator
+                                          authority map of the best variant
   .difflock-output.json                   marker: the directory was written by difflock
                                           (`difflock report DIR` writes only into such a one)
 
@@ -240,6 +243,38 @@ def _grids_html(study: Path) -> str:
     return "".join(out)
 
 
+def _robustness_html(study: Path) -> str:
+    """The campaign's table (robustness/summary.csv), one row per brake class and variant."""
+    src = study / "robustness" / "summary.csv"
+    if not src.is_file():
+        return ""
+    import csv
+
+    with src.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+
+    def num(text: str, fmt: str) -> str:
+        try:
+            return format(float(text), fmt)
+        except ValueError:
+            return "-"
+
+    out = ["<h2>Robustness campaign</h2><p>Monte Carlo over roads, brakes, speed, grade, mass "
+           "and sensor noise (robustness/report.md has the sampled ranges). Success: synchronized "
+           "among activated runs, with the 95 % Wilson interval; released: ended by the driver "
+           "profile's spin-gone rule.</p><table><tr><th>brakes</th><th>variant</th>"
+           "<th>activated</th><th>synchronized</th><th>released</th><th>success [95 % CI]</th>"
+           "<th>median t_sync (s)</th><th>median v_loss (m/s)</th><th>failures</th></tr>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in (
+            r["class"], r["variant"], r["activated"], r["synchronized"], r["released"],
+            f"{num(r['success_rate'], '.3f')} [{num(r['ci_lo'], '.3f')}, {num(r['ci_hi'], '.3f')}]",
+            num(r["median_t_sync_s"], ".2f"), num(r["median_v_loss_mps"], ".3f"),
+            r["failures"])) + "</tr>")
+    out.append("</table>")
+    return "".join(out)
+
+
 def write_html(study: Path, figures: list[C.Figure], findings: list[F.Finding]) -> Path:
     parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
              "<title>difflock study report</title><style>", _CSS, "</style></head><body>",
@@ -272,6 +307,7 @@ def write_html(study: Path, figures: list[C.Figure], findings: list[F.Finding]) 
     parts.append(_grids_html(study))
     parts.append("<h2>Runs</h2>")
     parts.append(_success_table(study))
+    parts.append(_robustness_html(study))
     parts.append("<h2>Figures</h2><p id='figstatus'></p>")
     missing = [f for f in figures if f.path is None]
     for f in figures:

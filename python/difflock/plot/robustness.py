@@ -141,3 +141,30 @@ def robustness_figures(study: Path, out_dir: Path) -> list[Path]:
     if (base / "authority.csv").is_file():
         written.append(authority_figure(base / "authority.csv", out_dir / "authority_map.png"))
     return written
+
+
+def figures() -> list:
+    """The report's figures of this family: (Figure, draw(study, out) -> notes)."""
+    from . import _common as C
+
+    def _campaign(study: Path, out: Path) -> list[str]:
+        src = Path(study) / "robustness" / "summary.csv"
+        if not src.is_file():
+            raise C.MissingData(f"{src} not found (the study ran without the campaign)")
+        campaign_figure(src, out)
+        return []
+
+    def _authority(study: Path, out: Path) -> list[str]:
+        src = Path(study) / "robustness" / "authority.csv"
+        if not src.is_file():
+            raise C.MissingData(f"{src} not found (the study ran without the authority map)")
+        authority_figure(src, out)
+        return []
+
+    return [(C.Figure("robustness_campaign", "Robustness campaign",
+                      "Success rate among activated runs with its 95 % Wilson interval, per "
+                      "controller variant and brake class (default, slow 30 ms + 60 ms, random "
+                      "0-50 ms dead time and 10-150 ms lag)."), _campaign),
+            (C.Figure("authority_map", "Actuator authority map",
+                      "Share of activated runs synchronized within the time limit per brake dead "
+                      "time, lag and rate limit, for the campaign's best variant."), _authority)]
