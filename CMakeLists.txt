@@ -143,6 +143,8 @@ target_link_libraries(difflock INTERFACE ${_difflock_modules})
 install(TARGETS difflock EXPORT difflockTargets)
 
 add_subdirectory(src/difflock/cli)
+# The recorder of the processor-in-the-loop replay (embedded/, scripts/embedded.sh).
+add_subdirectory(embedded/host)
 
 if(DIFFLOCK_BUILD_TESTS)
   enable_testing()
