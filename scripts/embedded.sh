@@ -15,7 +15,8 @@
 #      -ffp-contract=off and Eigen's scalar code); host replay vs the closed loop of the
 #      Release build (Eigen's SSE2 kernels round differently): the same discrete decisions,
 #      the doubles' largest difference reported;
-#   6. prints the instructions per tick (QEMU -icount and SysTick).
+#   6. prints the instructions per tick (QEMU -icount and SysTick, checked on a loop of known
+#      length) and newlib's libm against glibc's over the arguments the core can see.
 # Exits non-zero on any difference or budget breach.
 #   bash scripts/embedded.sh                    # uses the Release build in build/
 #   BUILD_DIR=... PIL_CONTROLLERS="lqr smc" bash scripts/embedded.sh
@@ -39,9 +40,9 @@ fi
 
 # Budgets, chosen from the values measured when they were set (README), with about 30-40 %
 # headroom so that a real growth fails and a small change does not.
-FLASH_BUDGET=${FLASH_BUDGET:-65536}   # 64 KiB; measured 44 420..45 908 B
-RAM_BUDGET=${RAM_BUDGET:-32768}       # 32 KiB; measured 24 048 B (the Ecu object: 22 960 B)
-STACK_BUDGET=${STACK_BUDGET:-2560}    # 2.5 KiB; measured 1 768 B per tick
+FLASH_BUDGET=${FLASH_BUDGET:-65536}   # 64 KiB; measured 44 260..45 684 B
+RAM_BUDGET=${RAM_BUDGET:-32768}       # 32 KiB; measured 23 840 B (the Ecu object: 22 960 B)
+STACK_BUDGET=${STACK_BUDGET:-2048}    # 2 KiB; measured 1 472 B per tick
 ICOUNT_SHIFT=6                        # one instruction = 64 ns of virtual time
 
 build=${BUILD_DIR:-build}

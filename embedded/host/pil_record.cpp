@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -269,6 +270,10 @@ std::string calibration_cpp(const dc::Calibration& c, const std::string& origin)
       write_smc(w, "smc.open", c.smc.open);
       write_smc(w, "smc.locked", c.smc.locked);
       break;
+    default:  // a controller added later: its section must be written here as well
+      throw std::invalid_argument("controller kind " +
+                                  std::to_string(static_cast<int>(c.controller)) +
+                                  " has no C++ calibration writer (embedded/host/pil_record.cpp)");
   }
   return w.source(origin);
 }
@@ -279,7 +284,11 @@ void write_file(const std::string& path, const void* data, std::size_t bytes) {
   if (!f) throw std::runtime_error("cannot write " + path);
 }
 
+/// Leaves an unchanged file alone, so that the image builds do not recompile it.
 void write_text(const std::string& path, const std::string& text) {
+  std::ifstream old(path, std::ios::binary);
+  const std::string before{std::istreambuf_iterator<char>(old), std::istreambuf_iterator<char>()};
+  if (old && before == text) return;
   write_file(path, text.data(), text.size());
 }
 
