@@ -47,6 +47,8 @@ ICOUNT_SHIFT=6                        # one instruction = 64 ns of virtual time
 
 build=${BUILD_DIR:-build}
 work=${EMBEDDED_DIR:-$build/embedded}
+mkdir -p "$work"
+work=$(cd "$work" && pwd)  # absolute: the image builds and QEMU run in other directories
 read -r -a controllers <<<"${PIL_CONTROLLERS:-lqr mpc smc}"
 scenarios=(split-mu gravel)
 toolchain=$PWD/cmake/arm-none-eabi.cmake
@@ -70,10 +72,10 @@ case_list=$(IFS=';'; echo "${cases[*]}")
 
 # ---- 2. cross build and host replay build -----------------------------------------------
 cmake -S embedded -B "$work/arm" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$toolchain" \
-  -DDIFFLOCK_PIL_DIR="$PWD/$work/cases" -DDIFFLOCK_PIL_CASES="$case_list" >/dev/null
+  -DDIFFLOCK_PIL_DIR="$work/cases" -DDIFFLOCK_PIL_CASES="$case_list" >/dev/null
 cmake --build "$work/arm" | tail -1
 cmake -S embedded -B "$work/host" -G Ninja \
-  -DDIFFLOCK_PIL_DIR="$PWD/$work/cases" -DDIFFLOCK_PIL_CASES="$case_list" >/dev/null
+  -DDIFFLOCK_PIL_DIR="$work/cases" -DDIFFLOCK_PIL_CASES="$case_list" >/dev/null
 cmake --build "$work/host" | tail -1
 echo "embedded: builds finished at $((SECONDS - t0)) s"
 
@@ -120,7 +122,7 @@ for name in "${cases[@]}"; do
   python3 embedded/pil_compare.py bounded "$dir/outputs_loop.bin" "$dir/outputs_host.bin" \
     "$name host replay (scalar Eigen) vs closed loop (Release)" ||
     fail "$name: the host replay's decisions differ from the loop's"
-  elf=$PWD/$work/arm/ecu_$name.elf
+  elf=$work/arm/ecu_$name.elf
   rm -f "$dir/outputs_target.bin" "$dir/cost_target.bin"
   (cd "$dir" && timeout 300 qemu-system-arm -machine mps2-an500 -nographic -monitor none \
      -semihosting-config enable=on,target=native -icount shift=$ICOUNT_SHIFT \
