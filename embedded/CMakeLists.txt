@@ -86,10 +86,27 @@ if(CMAKE_CROSSCOMPILING)
     difflock_image(heap_probe_${probe})
   endforeach()
 else()
-  find_package(nlohmann_json 3 REQUIRED)
-  add_library(cal_json STATIC ${_root}/src/difflock/control/calibration_json.cpp
-                              ${_root}/src/difflock/common/error.cpp)
-  target_link_libraries(cal_json PUBLIC ecu_core nlohmann_json::nlohmann_json)
+  # cal_check reads the calibration back with the project's own JSON writer: the main
+  # build's difflock::calibration when DIFFLOCK_MAIN_BUILD names it (scripts/embedded.sh;
+  # saves compiling nlohmann-json again), else compiled here. Either way it is compiled like
+  # the main build (no EIGEN_DONT_VECTORIZE): it shares the Calibration type with that code.
+  set(DIFFLOCK_MAIN_BUILD "" CACHE PATH "The main host build (for its calibration reader)")
+  set(_cal_libs ${DIFFLOCK_MAIN_BUILD}/libdifflock_calibration.a
+                ${DIFFLOCK_MAIN_BUILD}/libdifflock_ecu.a
+                ${DIFFLOCK_MAIN_BUILD}/src/difflock/common/libdifflock_errors.a)
+  if(DIFFLOCK_MAIN_BUILD)
+    add_library(cal_json INTERFACE)
+    target_link_libraries(cal_json INTERFACE ${_cal_libs})
+    set(_scope INTERFACE)
+  else()
+    find_package(nlohmann_json 3 REQUIRED)
+    add_library(cal_json STATIC ${_root}/src/difflock/control/calibration_json.cpp
+                                ${_root}/src/difflock/common/error.cpp ${_sources})
+    target_link_libraries(cal_json PUBLIC nlohmann_json::nlohmann_json)
+    set(_scope PUBLIC)
+  endif()
+  target_include_directories(cal_json ${_scope} ${_root}/src)
+  target_include_directories(cal_json SYSTEM ${_scope} ${EIGEN3_INCLUDE_DIR})
   add_executable(libm_probe ${_app}/libm_probe.cpp)
   target_compile_options(libm_probe PRIVATE -ffp-contract=off ${_warnings})
   foreach(case ${DIFFLOCK_PIL_CASES})

@@ -74,7 +74,7 @@ case_list=$(IFS=';'; echo "${cases[*]}")
 cmake -S embedded -B "$work/arm" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$toolchain" \
   -DDIFFLOCK_PIL_DIR="$work/cases" -DDIFFLOCK_PIL_CASES="$case_list" >/dev/null
 cmake --build "$work/arm" | tail -1
-cmake -S embedded -B "$work/host" -G Ninja \
+cmake -S embedded -B "$work/host" -G Ninja -DDIFFLOCK_MAIN_BUILD="$(cd "$build" && pwd)" \
   -DDIFFLOCK_PIL_DIR="$work/cases" -DDIFFLOCK_PIL_CASES="$case_list" >/dev/null
 cmake --build "$work/host" | tail -1
 echo "embedded: builds finished at $((SECONDS - t0)) s"
