@@ -144,9 +144,8 @@ class CppWriter {
 };
 
 template <int N>
-void write_observer(CppWriter& w, const std::string& p, const dc::Calibration& c,
+void write_observer(CppWriter& w, const std::string& p,
                     const difflock::estimation::DiscreteObserver<N>& o) {
-  (void)c;
   w.matrix(p + ".Phi", o.Phi);
   w.matrix(p + ".Gamma_u", o.Gamma_u);
   w.matrix(p + ".Gamma_y0", o.Gamma_y0);
@@ -247,9 +246,9 @@ std::string calibration_cpp(const dc::Calibration& c, const std::string& origin)
   write_monitor_row(w, "monitor.locked", c.monitor.locked);
   const auto& e = c.estimator;
   w.matrix("estimator.T", e.T);
-  write_observer(w, "estimator.open", c, e.open);
+  write_observer(w, "estimator.open", e.open);
   w.matrix("estimator.P_open", e.P_open);
-  write_observer(w, "estimator.locked", c, e.locked);
+  write_observer(w, "estimator.locked", e.locked);
   w.matrix("estimator.P_locked", e.P_locked);
   switch (c.controller) {
     case dc::ControllerKind::none:
