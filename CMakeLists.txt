@@ -146,6 +146,8 @@ target_link_libraries(difflock INTERFACE ${_difflock_modules})
 install(TARGETS difflock EXPORT difflockTargets)
 
 add_subdirectory(src/difflock/cli)
+# The recorder of the processor-in-the-loop replay (embedded/, scripts/embedded.sh).
+add_subdirectory(embedded/host)
 
 # The Python package (`import difflock`, python/difflock/ and src/difflock/python/): on by
 # default where pybind11 and the Python headers are found, off in sanitized and fuzzing builds
