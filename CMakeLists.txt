@@ -68,12 +68,16 @@ set(DIFFLOCK_ECU_SOURCES
   src/difflock/control/lqr.cpp
   src/difflock/control/mpc.cpp
   src/difflock/control/smc.cpp
+  src/difflock/control/mpc_act.cpp
+  src/difflock/control/smc_exp.cpp
+  src/difflock/control/alloc.cpp
   src/difflock/control/actuator_monitor.cpp
   src/difflock/control/ecu.cpp)
 # The only project headers the core sources may reach (checked by tests/ecu).
 set(DIFFLOCK_ECU_HEADERS
   src/difflock/common/invariant.hpp
   src/difflock/linalg/box_qp.hpp
+  src/difflock/linalg/factored_box_qp.hpp
   src/difflock/estimation/model.hpp
   src/difflock/estimation/tire_force_kf.hpp
   src/difflock/control/ecu_io.hpp
@@ -86,6 +90,9 @@ set(DIFFLOCK_ECU_HEADERS
   src/difflock/control/lqr.hpp
   src/difflock/control/mpc.hpp
   src/difflock/control/smc.hpp
+  src/difflock/control/mpc_act.hpp
+  src/difflock/control/smc_exp.hpp
+  src/difflock/control/alloc.hpp
   src/difflock/control/ecu.hpp)
 list(TRANSFORM DIFFLOCK_ECU_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 list(TRANSFORM DIFFLOCK_ECU_HEADERS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)

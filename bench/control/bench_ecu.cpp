@@ -52,6 +52,8 @@ void bench_tick(benchmark::State& state, ControllerKind kind) {
     inputs[static_cast<std::size_t>(k)] = input_at(k);
   std::vector<double> ns(kTicks);
   std::vector<double> all;
+  double qp_iterations = 0.0, qp_solves = 0.0;
+  int qp_iterations_max = 0;
   for (auto _ : state) {
     ecu.reset();
     for (int k = 0; k < kTicks; ++k) {
@@ -60,6 +62,9 @@ void bench_tick(benchmark::State& state, ControllerKind kind) {
       const auto t1 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(out);
       ns[static_cast<std::size_t>(k)] = std::chrono::duration<double, std::nano>(t1 - t0).count();
+      qp_iterations += ecu.diagnostics().qp_iterations;
+      qp_iterations_max = std::max(qp_iterations_max, ecu.diagnostics().qp_iterations);
+      qp_solves += 1.0;
     }
     if (out.phase != Phase::sync_ia && out.phase != Phase::sync_iw) {
       state.SkipWithError(
@@ -77,6 +82,19 @@ void bench_tick(benchmark::State& state, ControllerKind kind) {
   state.counters["median_us"] = pct(0.5) * 1e-3;
   state.counters["p999_us"] = pct(0.999) * 1e-3;
   state.counters["max_us"] = all.back() * 1e-3;
+  if (kind == ControllerKind::mpc_act) {
+    // The horizon QP's work over the last iteration's ticks (its two configurations).
+    const auto* c = static_cast<const MpcActController*>(ecu.controller());
+    const auto& s4 = c->qp_open().stats();
+    const auto& s3 = c->qp_locked().stats();
+    const double solves = static_cast<double>(s4.solves + s3.solves);
+    state.counters["qp_full_factorizations_per_solve"] =
+        static_cast<double>(s4.full_factorizations + s3.full_factorizations) / solves;
+    state.counters["qp_rank1_per_solve"] =
+        static_cast<double>(s4.deletions + s3.deletions + s4.appends + s3.appends) / solves;
+    state.counters["qp_iterations_mean"] = static_cast<double>(qp_iterations) / qp_solves;
+    state.counters["qp_iterations_max"] = qp_iterations_max;
+  }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * kTicks);
 }
 
@@ -85,3 +103,7 @@ void bench_tick(benchmark::State& state, ControllerKind kind) {
 BENCHMARK_CAPTURE(bench_tick, lqr, ControllerKind::lqr)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(bench_tick, mpc, ControllerKind::mpc)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(bench_tick, smc, ControllerKind::smc)->Unit(benchmark::kMillisecond);
+// Issue 16's controllers (budget: median ≤ 5 µs, 99.9th percentile ≤ 20 µs).
+BENCHMARK_CAPTURE(bench_tick, mpc_act, ControllerKind::mpc_act)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(bench_tick, smc_exp, ControllerKind::smc_exp)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(bench_tick, alloc, ControllerKind::alloc)->Unit(benchmark::kMillisecond);

@@ -9,3 +9,6 @@ difflock_add_test(NAME test_control_invariants SOURCES test_invariants.cpp
                   LIBS difflock::control difflock::test_support)
 difflock_add_test(NAME test_control_actuator_monitor SOURCES test_actuator_monitor.cpp
                   LIBS difflock::control)
+# Issue 16: mpc_act, smc_exp, alloc and the factored box QP.
+difflock_add_test(NAME test_control_new_controllers SOURCES test_new_controllers.cpp
+                  LIBS difflock::control difflock::calibration difflock::test_support)

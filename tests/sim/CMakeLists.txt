@@ -17,3 +17,6 @@ add_dependencies(test_sim_fault_handling difflock_cli)
 difflock_add_test(NAME test_sim_calibration SOURCES test_calibration.cpp
   LIBS difflock::sim difflock::calibration difflock::test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_calibration difflock_cli)
+# Issue 16's controllers in the closed loop: limits and the engagement window.
+difflock_add_test(NAME test_sim_new_controllers SOURCES test_new_controllers_closed_loop.cpp
+  LIBS difflock::sim)

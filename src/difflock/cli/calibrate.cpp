@@ -23,7 +23,7 @@ namespace difflock::cli {
 control::Calibration calibration_for(const CalibrationOptions& o) {
   if (o.controller == "none") {
     throw InputError({"command line", 0, "--controller"},
-                     "needs a controller to calibrate (lqr|mpc|smc)");
+                     "needs a controller to calibrate (lqr|mpc|smc|mpc_act|smc_exp|alloc)");
   }
   ConfigDocument doc = sim::load_scenario(o.scenario);
   apply_override(doc, "sim.controller=\"" + o.controller + "\"");
@@ -41,9 +41,10 @@ void add_calibration_options(CLI::App& cmd, CalibrationOptions& o) {
   cmd.add_option("--scenario", o.scenario,
                  "built-in scenario (split-mu, gravel) or a scenario TOML file")
       ->capture_default_str();
-  cmd.add_option("--controller", o.controller, "controller to calibrate (lqr, mpc, smc)")
+  cmd.add_option("--controller", o.controller,
+                 "controller to calibrate (lqr, mpc, smc, mpc_act, smc_exp, alloc)")
       ->required()
-      ->check(CLI::IsMember({"none", "lqr", "mpc", "smc"}));
+      ->check(CLI::IsMember(sim::controller_names()));
   cmd.add_option("--set", o.sets, "override a configuration key: KEY=VALUE (repeatable)");
 }
 

@@ -147,7 +147,7 @@ void add_sweep(CLI::App& app, Action& action) {
   cmd->add_option("--controller", o->controller,
                   "controller to tune (none: sweep plant or driver keys without control)")
       ->required()
-      ->check(CLI::IsMember({"none", "lqr", "mpc", "smc"}));
+      ->check(CLI::IsMember(sim::controller_names()));
   cmd->add_option("--grid", o->grid,
                   "'thesis' (Table 4.2/4.3 grid of the controller), a built-in grid name, or a "
                   "grid TOML file")

@@ -3,5 +3,6 @@
 # sim/ (DESIGN.md section 1): the boundary is ecu_io.hpp.
 difflock_add_module(NAME control
   SOURCES tuning.cpp supervisor_design.cpp controller_design.cpp lqr_design.cpp mpc_design.cpp
-          smc_design.cpp ecu_design.cpp actuator_monitor_design.cpp
+          smc_design.cpp mpc_act_design.cpp smc_exp_design.cpp alloc_design.cpp
+          ecu_design.cpp actuator_monitor_design.cpp
   DEPS difflock::ecu difflock::common difflock::linalg difflock::estimation)

@@ -14,6 +14,7 @@
 // data from outside goes through validate_calibration (calibration_json.hpp) first.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 
 #include "difflock/control/actuator_monitor.hpp"
@@ -91,6 +92,68 @@ struct SmcCalibration {
   SmcMatrices<3> locked;
 };
 
+/// SMC with the exponential reaching law (smc_exp.hpp): the reaching-law QP's matrices
+/// (SmcMatrices, K near the surface) and the law's constants.
+struct SmcExpCalibration {
+  double phi_radps = 0.0;        ///< boundary layer
+  double delta0 = 1.0;           ///< N(s) = δ0 + (1 − δ0) exp(−α |s|^p), 0 < δ0 ≤ 1
+  double alpha_per_radps = 0.0;  ///< α
+  double p = 1.0;                ///< p
+  double lambda_per_s = 0.0;     ///< proportional term λ
+  SmcMatrices<4> open;
+  SmcMatrices<3> locked;
+};
+
+/// Number of actuator subsets of the allocation (every combination of free inputs).
+inline constexpr int kAllocSubsets = 1 << 5;
+
+/// Control allocation of one configuration (alloc.hpp).
+template <int N>
+struct AllocMatrices {
+  Mat<N, 5> B = Mat<N, 5>::Zero();     ///< B̃
+  Mat<N, N> G = Mat<N, N>::Zero();     ///< G̃
+  Mat<N, 1> gain = Mat<N, 1>::Zero();  ///< Λ: desired rate −Λ (ω̃ − ω̃_ref), 1/s
+  /// P[m]: the W-weighted pseudo-inverse of B̃ restricted to the inputs of mask m (bit i:
+  /// input i free), zero rows for the others (5×N).
+  std::array<Mat<5, N>, kAllocSubsets> P{};
+};
+
+struct AllocCalibration {
+  AllocMatrices<4> open;
+  AllocMatrices<3> locked;
+};
+
+/// Sizes of the horizon MPC with actuator dynamics (mpc_act.hpp).
+inline constexpr int kMpcActBlocks = 3;
+inline constexpr int kMpcActVars = 5 * kMpcActBlocks;
+inline constexpr int kMpcActMaxHorizon = 30;
+inline constexpr int kMpcActMaxDelay = 16;  ///< longest dead time, ECU ticks
+
+/// Condensed horizon QP of one configuration (mpc_act.hpp).
+template <int N>
+struct MpcActMatrices {
+  Mat<kMpcActVars, kMpcActVars> H = Mat<kMpcActVars, kMpcActVars>::Zero();  ///< Θᵀ Q̄ Θ + Dᵀ R D + E
+  /// Θᵀ Q̄ over the stacked predicted errors (N per tick, ticks 1..horizon; zero beyond).
+  Mat<kMpcActVars, N* kMpcActMaxHorizon> M = Mat<kMpcActVars, N * kMpcActMaxHorizon>::Zero();
+  Mat<N, 5> B1 = Mat<N, 5>::Zero();   ///< B̃ diag(τ (1 − a)): per tick, from the lag outputs
+  Mat<N, 5> B2 = Mat<N, 5>::Zero();   ///< B̃ diag(Ts − τ (1 − a)): from the lag inputs
+  Mat<N, N> G_d = Mat<N, N>::Zero();  ///< Ts G̃
+};
+
+struct MpcActCalibration {
+  double Ts_s = 0.0;  ///< the ECU period the QP was condensed for (= Calibration::Ts_s)
+  int horizon = 1;    ///< ticks
+  int engine_delay_ticks = 0;
+  int brake_delay_ticks = 0;
+  Mat<5, 1> lag_factor = Mat<5, 1>::Zero();  ///< a = exp(−Ts / τ) per input (0: no lag)
+  /// Half-width of the first move's box around the lag output it meets (rate limit · τ, or
+  /// · Ts without lag), N m; 0: no rate limit.
+  Mat<5, 1> rate_box_Nm = Mat<5, 1>::Zero();
+  Mat<5, 1> r_move = Mat<5, 1>::Zero();  ///< R of the first move (U_0 − u_prev)
+  MpcActMatrices<4> open;
+  MpcActMatrices<3> locked;
+};
+
 /// One complete ECU calibration. Only the section of `controller` is meaningful (and
 /// serialized); the others stay zero.
 struct Calibration {
@@ -106,6 +169,9 @@ struct Calibration {
   LqrCalibration lqr;
   MpcCalibration mpc;
   SmcCalibration smc;
+  MpcActCalibration mpc_act;
+  SmcExpCalibration smc_exp;
+  AllocCalibration alloc;
 };
 
 }  // namespace difflock::control

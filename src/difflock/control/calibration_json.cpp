@@ -58,10 +58,11 @@ struct Choice {
   const char* name;
   E value;
 };
-const Choice<ControllerKind> kControllers[] = {{"none", ControllerKind::none},
-                                               {"lqr", ControllerKind::lqr},
-                                               {"mpc", ControllerKind::mpc},
-                                               {"smc", ControllerKind::smc}};
+const Choice<ControllerKind> kControllers[] = {
+    {"none", ControllerKind::none},       {"lqr", ControllerKind::lqr},
+    {"mpc", ControllerKind::mpc},         {"smc", ControllerKind::smc},
+    {"mpc_act", ControllerKind::mpc_act}, {"smc_exp", ControllerKind::smc_exp},
+    {"alloc", ControllerKind::alloc}};
 const Choice<EngineMode> kEngineModes[] = {{"zero", EngineMode::zero},
                                            {"driver_hold", EngineMode::driver_hold},
                                            {"free", EngineMode::free},
@@ -392,6 +393,61 @@ void visit_smc(V& v, SmcCalibration& c) {
 }
 
 template <class V>
+void visit_smc_exp(V& v, SmcExpCalibration& c) {
+  v.number("phi_radps", c.phi_radps, above(0.0, 100.0, "a boundary layer of wheel speed"));
+  v.number("delta0", c.delta0, above(0.0, 1.0, "N(s)'s floor, (0, 1]"));
+  v.number("alpha_per_radps", c.alpha_per_radps, closed(0.0, 1e3, "N(s)'s decay rate"));
+  v.number("p", c.p, above(0.0, 10.0, "N(s)'s exponent"));
+  v.number("lambda_per_s", c.lambda_per_s, closed(0.0, 1e3, "a proportional reaching rate"));
+  v.object("open", [&](V& w) { visit_smc_matrices(w, c.open); });
+  v.object("locked", [&](V& w) { visit_smc_matrices(w, c.locked); });
+}
+
+// The 32 pseudo-inverses of the allocation, one key per subset of free inputs (bit i of
+// the number: input i free; P_31 all free).
+const char* const kAllocKeys[kAllocSubsets] = {
+    "P_00", "P_01", "P_02", "P_03", "P_04", "P_05", "P_06", "P_07", "P_08", "P_09", "P_10",
+    "P_11", "P_12", "P_13", "P_14", "P_15", "P_16", "P_17", "P_18", "P_19", "P_20", "P_21",
+    "P_22", "P_23", "P_24", "P_25", "P_26", "P_27", "P_28", "P_29", "P_30", "P_31"};
+
+template <class V, int N>
+void visit_alloc_matrices(V& v, AllocMatrices<N>& m) {
+  v.matrix("B", m.B);
+  v.matrix("G", m.G);
+  v.matrix("gain", m.gain);
+  for (int i = 0; i < kAllocSubsets; ++i)
+    v.matrix(kAllocKeys[i], m.P[static_cast<std::size_t>(i)]);
+}
+
+template <class V>
+void visit_alloc(V& v, AllocCalibration& c) {
+  v.object("open", [&](V& w) { visit_alloc_matrices(w, c.open); });
+  v.object("locked", [&](V& w) { visit_alloc_matrices(w, c.locked); });
+}
+
+template <class V, int N>
+void visit_mpc_act_matrices(V& v, MpcActMatrices<N>& m) {
+  v.matrix("H", m.H);
+  v.matrix("M", m.M);
+  v.matrix("B1", m.B1);
+  v.matrix("B2", m.B2);
+  v.matrix("G_d", m.G_d);
+}
+
+template <class V>
+void visit_mpc_act(V& v, MpcActCalibration& c) {
+  v.number("Ts_s", c.Ts_s, above(0.0, 1.0, "an ECU period"));
+  v.integer("horizon", c.horizon, 1, kMpcActMaxHorizon);
+  v.integer("engine_delay_ticks", c.engine_delay_ticks, 0, kMpcActMaxDelay);
+  v.integer("brake_delay_ticks", c.brake_delay_ticks, 0, kMpcActMaxDelay);
+  v.matrix("lag_factor", c.lag_factor);
+  v.matrix("rate_box_Nm", c.rate_box_Nm);
+  v.matrix("r_move", c.r_move);
+  v.object("open", [&](V& w) { visit_mpc_act_matrices(w, c.open); });
+  v.object("locked", [&](V& w) { visit_mpc_act_matrices(w, c.locked); });
+}
+
+template <class V>
 void visit_calibration(V& v, Calibration& c, std::string& format) {
   v.text("format", format);
   v.integer("version", c.version, kCalibrationVersion, kCalibrationVersion);
@@ -414,6 +470,15 @@ void visit_calibration(V& v, Calibration& c, std::string& format) {
       break;
     case ControllerKind::smc:
       v.object("smc", [&](V& w) { visit_smc(w, c.smc); });
+      break;
+    case ControllerKind::mpc_act:
+      v.object("mpc_act", [&](V& w) { visit_mpc_act(w, c.mpc_act); });
+      break;
+    case ControllerKind::smc_exp:
+      v.object("smc_exp", [&](V& w) { visit_smc_exp(w, c.smc_exp); });
+      break;
+    case ControllerKind::alloc:
+      v.object("alloc", [&](V& w) { visit_alloc(w, c.alloc); });
       break;
   }
 }
@@ -483,6 +548,36 @@ void cross_check(const Calibration& c, const Reader& r) {
       if ((c.smc.open.k.array() < 0.0).any() || (c.smc.locked.k.array() < 0.0).any())
         r.fail("smc.open.k", "reaching gains must be >= 0");
       break;
+    case ControllerKind::smc_exp:
+      if (!spd<5>(c.smc_exp.open.H)) r.fail("smc_exp.open.H", not_spd);
+      if (!spd<5>(c.smc_exp.locked.H)) r.fail("smc_exp.locked.H", not_spd);
+      if ((c.smc_exp.open.k.array() < 0.0).any() || (c.smc_exp.locked.k.array() < 0.0).any())
+        r.fail("smc_exp.open.k", "reaching gains must be >= 0");
+      break;
+    case ControllerKind::alloc:
+      if ((c.alloc.open.gain.array() < 0.0).any() || (c.alloc.locked.gain.array() < 0.0).any())
+        r.fail("alloc.open.gain", "bandwidths must be >= 0");
+      break;
+    case ControllerKind::mpc_act: {
+      const MpcActCalibration& ma = c.mpc_act;
+      if (ma.Ts_s != c.Ts_s)
+        r.fail("mpc_act.Ts_s", "must equal Ts_s (the QP was condensed for it)");
+      if (!spd<kMpcActVars>(ma.open.H)) r.fail("mpc_act.open.H", not_spd);
+      if (!spd<kMpcActVars>(ma.locked.H)) r.fail("mpc_act.locked.H", not_spd);
+      if ((ma.lag_factor.array() < 0.0).any() || (ma.lag_factor.array() >= 1.0).any())
+        r.fail("mpc_act.lag_factor", "each must lie in [0, 1) (exp(-Ts/lag))");
+      if ((ma.rate_box_Nm.array() < 0.0).any())
+        r.fail("mpc_act.rate_box_Nm", "must be >= 0 (0: no rate limit)");
+      if ((ma.r_move.array() <= 0.0).any()) r.fail("mpc_act.r_move", "must be > 0");
+      // The predicted errors beyond the horizon must not be weighed (the run time leaves them 0).
+      if (ma.horizon < kMpcActMaxHorizon &&
+          (ma.open.M.rightCols(4 * (kMpcActMaxHorizon - ma.horizon)).array() != 0.0).any())
+        r.fail("mpc_act.open.M", "columns beyond the horizon must be 0");
+      if (ma.horizon < kMpcActMaxHorizon &&
+          (ma.locked.M.rightCols(3 * (kMpcActMaxHorizon - ma.horizon)).array() != 0.0).any())
+        r.fail("mpc_act.locked.M", "columns beyond the horizon must be 0");
+      break;
+    }
   }
 }
 

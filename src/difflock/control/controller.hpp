@@ -39,6 +39,9 @@ struct ControlProblem {
   double ref_avg_rate = 0.0;  ///< d/dt of the average reference, rad/s² (SMC (3.72))
   Vec5 u_min = Vec5::Zero();  ///< lower limits [u_e, u_b1..u_b4]
   Vec5 u_max = Vec5::Zero();  ///< upper limits
+  /// What was applied over the last period: [delivered engine torque (measured), the brake
+  /// requests of the previous tick]. Only the actuator-aware controllers read it.
+  Vec5 u_applied = Vec5::Zero();
 };
 
 /// Result details of one step (beyond the request itself).

@@ -4,9 +4,12 @@
 
 #include <stdexcept>
 
+#include "difflock/control/alloc.hpp"
 #include "difflock/control/lqr.hpp"
 #include "difflock/control/mpc.hpp"
+#include "difflock/control/mpc_act.hpp"
 #include "difflock/control/smc.hpp"
+#include "difflock/control/smc_exp.hpp"
 #include "difflock/control/tuning.hpp"
 
 namespace difflock::control {
@@ -43,6 +46,13 @@ std::unique_ptr<SyncController> make_controller(const ControlConfig& config,
       return std::make_unique<MpcController>(config.mpc, open, locked, Ts_s);
     case ControllerKind::smc:
       return std::make_unique<SmcController>(config.smc, open, locked);
+    case ControllerKind::mpc_act:
+      return std::make_unique<MpcActController>(config.mpc_act, config.actuators, open, locked,
+                                                Ts_s);
+    case ControllerKind::smc_exp:
+      return std::make_unique<SmcExpController>(config.smc_exp, open, locked);
+    case ControllerKind::alloc:
+      return std::make_unique<AllocController>(config.alloc, open, locked);
   }
   return nullptr;
 }

@@ -15,6 +15,9 @@ Ecu::Ecu(const Calibration& c) noexcept
       lqr_(c.lqr, c.Ts_s),
       mpc_(c.mpc),
       smc_(c.smc),
+      mpc_act_(c.mpc_act),
+      smc_exp_(c.smc_exp),
+      alloc_(c.alloc),
       monitor_(c.monitor, c.vehicle.mass_kg, c.vehicle.gravity_mps2, c.Ts_s) {}
 
 SyncController* Ecu::active_controller() noexcept {
@@ -27,6 +30,12 @@ SyncController* Ecu::active_controller() noexcept {
       return &mpc_;
     case ControllerKind::smc:
       return &smc_;
+    case ControllerKind::mpc_act:
+      return &mpc_act_;
+    case ControllerKind::smc_exp:
+      return &smc_exp_;
+    case ControllerKind::alloc:
+      return &alloc_;
   }
   return nullptr;
 }
@@ -145,6 +154,7 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
       p.ref_avg_rate = sup.ref_avg_rate;
       p.u_min = lo;
       p.u_max = hi;
+      p.u_applied = u_applied;
       info = controller->step(p, u);
     } else {
       ControlProblem<3> p;
@@ -156,6 +166,7 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
       p.ref_avg_rate = sup.ref_avg_rate;
       p.u_min = lo;
       p.u_max = hi;
+      p.u_applied = u_applied;
       info = controller->step(p, u);
     }
     if (info.status == ControllerStatus::qp_failed || info.status == ControllerStatus::bad_input) {

@@ -39,12 +39,15 @@
 #include <memory>
 
 #include "difflock/control/actuator_monitor.hpp"
+#include "difflock/control/alloc.hpp"
 #include "difflock/control/calibration.hpp"
 #include "difflock/control/controller.hpp"
 #include "difflock/control/ecu_io.hpp"
 #include "difflock/control/lqr.hpp"
 #include "difflock/control/mpc.hpp"
+#include "difflock/control/mpc_act.hpp"
 #include "difflock/control/smc.hpp"
+#include "difflock/control/smc_exp.hpp"
 #include "difflock/control/supervisor.hpp"
 #include "difflock/control/tuning_types.hpp"
 #include "difflock/estimation/model.hpp"
@@ -106,6 +109,9 @@ class Ecu {
   LqrController lqr_;
   MpcController mpc_;
   SmcController smc_;
+  MpcActController mpc_act_;
+  SmcExpController smc_exp_;
+  AllocController alloc_;
   ActuatorMonitor monitor_;
   double last_engine_request_Nm_ = 0.0;
   Vec5 last_brakes_ = Vec5::Zero();  // index 0 unused

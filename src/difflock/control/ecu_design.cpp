@@ -45,6 +45,15 @@ Calibration calibrate(const EcuDesign& design) {
     case ControllerKind::smc:
       c.smc = static_cast<const SmcController&>(*controller).calibration();
       break;
+    case ControllerKind::mpc_act:
+      c.mpc_act = static_cast<const MpcActController&>(*controller).calibration();
+      break;
+    case ControllerKind::smc_exp:
+      c.smc_exp = static_cast<const SmcExpController&>(*controller).calibration();
+      break;
+    case ControllerKind::alloc:
+      c.alloc = static_cast<const AllocController&>(*controller).calibration();
+      break;
   }
   c.monitor = ActuatorMonitor(design.config.monitor, open, locked, design.vehicle, design.Ts_s)
                   .calibration();

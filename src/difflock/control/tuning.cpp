@@ -1,10 +1,18 @@
 #include "difflock/control/tuning.hpp"
 
+#include "difflock/control/calibration.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 namespace difflock::control {
 
 namespace {
+
+/// mpc_act's longest horizon (calibration.hpp's fixed storage).
+constexpr long long kMpcActMaxHorizonTicks = kMpcActMaxHorizon;
 
 template <std::size_t N>
 std::array<double, N> read_array(const ConfigTable& t, const char* key,
@@ -75,12 +83,13 @@ toml::array to_toml_array(const std::array<double, N>& a) {
 }  // namespace
 
 ControllerKind parse_controller_kind(std::string_view name, const InputLocation& where) {
-  const std::vector<std::string> names{"none", "lqr", "mpc", "smc"};
+  const std::vector<std::string> names{"none", "lqr", "mpc", "smc", "mpc_act", "smc_exp", "alloc"};
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (name == names[i]) return static_cast<ControllerKind>(i);
   }
   const std::string hint = closest_match(name, names);
-  throw InputError(where, "expected one of none|lqr|mpc|smc, got '" + std::string(name) + "'" +
+  throw InputError(where, "expected one of none|lqr|mpc|smc|mpc_act|smc_exp|alloc, got '" +
+                              std::string(name) + "'" +
                               (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
 }
 
@@ -169,6 +178,65 @@ SmcTuning read_smc(const ConfigTable& t) {
   return c;
 }
 
+SmcExpTuning read_smc_exp(const ConfigTable& t) {
+  SmcExpTuning c;
+  const char* kkeys[3] = {"k1", "k2", "k3"};
+  const char* qkeys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    c.k[i] = t.number(kkeys[i], c.k[i], NumberRule::closed(0.0, 1e6, "a sliding gain, 1/s"));
+  for (std::size_t i = 0; i < 3; ++i)
+    c.q[i] = t.number(qkeys[i], c.q[i], kWeight);
+  c.phi_radps = t.number("phi_radps", c.phi_radps,
+                         NumberRule::above(0.0, 100.0, "a boundary layer of wheel speed"));
+  c.effort_eps =
+      t.number("effort_eps", c.effort_eps, NumberRule::closed(1e-15, 1.0, "a regularization"));
+  // δ0 > 0: the far-field gain k/δ0 stays finite; δ0 = 1 is the thesis's constant gain.
+  c.delta0 = t.number("delta0", c.delta0, NumberRule::above(0.0, 1.0, "N(s)'s floor, (0, 1]"));
+  c.alpha_per_radps = t.number("alpha_per_radps", c.alpha_per_radps,
+                               NumberRule::closed(0.0, 1e3, "N(s)'s decay rate"));
+  c.p = t.number("p", c.p, NumberRule::above(0.0, 10.0, "N(s)'s exponent"));
+  c.lambda_per_s = t.number("lambda_per_s", c.lambda_per_s,
+                            NumberRule::closed(0.0, 1e3, "a proportional reaching rate, 1/s"));
+  t.finish();
+  return c;
+}
+
+AllocTuning read_alloc(const ConfigTable& t) {
+  AllocTuning c;
+  c.bandwidth_radps = read_array(t, "bandwidth_radps", c.bandwidth_radps,
+                                 NumberRule::closed(0.0, 1e3, "a closed-loop bandwidth, rad/s"));
+  c.w_engine = t.number("w_engine", c.w_engine, kPositiveWeight);
+  c.w_brake = t.number("w_brake", c.w_brake, kPositiveWeight);
+  t.finish();
+  return c;
+}
+
+MpcActTuning read_mpc_act(const ConfigTable& t) {
+  MpcActTuning c;
+  const char* keys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    c.q[i] = t.number(keys[i], c.q[i], kWeight);
+  c.r_move = read_array(t, "r_move", c.r_move, kPositiveWeight);
+  c.effort_eps =
+      t.number("effort_eps", c.effort_eps, NumberRule::closed(0.0, 1.0, "a regularization"));
+  c.horizon = static_cast<int>(t.integer("horizon", c.horizon, 1, kMpcActMaxHorizonTicks));
+  const std::vector<double> b =
+      t.numbers("blocks", std::vector<double>(c.blocks.begin(), c.blocks.end()), c.blocks.size(),
+                NumberRule::closed(1.0, kMpcActMaxHorizonTicks, "a move block of whole ECU ticks"));
+  int sum = 0;
+  for (std::size_t i = 0; i < c.blocks.size(); ++i) {
+    if (b[i] != std::floor(b[i])) t.fail("blocks", "expected whole numbers of ECU ticks");
+    c.blocks[i] = static_cast<int>(b[i]);
+    sum += c.blocks[i];
+  }
+  if (sum != c.horizon) {
+    t.fail("blocks", "the move blocks must sum to mpc_act.horizon = " + std::to_string(c.horizon) +
+                         " ticks, got " + std::to_string(sum));
+  }
+  t.finish();
+  return c;
+}
+
 EngineConfig read_engine(const ConfigTable& t) {
   EngineConfig c;
   const std::string m = t.string("mode", std::string(to_string(c.mode)),
@@ -200,6 +268,9 @@ ControlConfig from_config(const ConfigTable& root, ControllerKind controller) {
   c.lqr = read_lqr(root.table("lqr"));
   c.mpc = read_mpc(root.table("mpc"));
   c.smc = read_smc(root.table("smc"));
+  c.mpc_act = read_mpc_act(root.table("mpc_act"));
+  c.smc_exp = read_smc_exp(root.table("smc_exp"));
+  c.alloc = read_alloc(root.table("alloc"));
   c.engine = read_engine(root.table("engine"));
   c.monitor = read_monitor(root.table("monitor"), c.monitor);
   return c;
@@ -250,6 +321,40 @@ void write_smc(const SmcTuning& c, toml::table& t) {
   t.insert_or_assign("effort_eps", c.effort_eps);
 }
 
+void write_smc_exp(const SmcExpTuning& c, toml::table& t) {
+  const char* kkeys[3] = {"k1", "k2", "k3"};
+  const char* qkeys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    t.insert_or_assign(kkeys[i], c.k[i]);
+  for (std::size_t i = 0; i < 3; ++i)
+    t.insert_or_assign(qkeys[i], c.q[i]);
+  t.insert_or_assign("phi_radps", c.phi_radps);
+  t.insert_or_assign("effort_eps", c.effort_eps);
+  t.insert_or_assign("delta0", c.delta0);
+  t.insert_or_assign("alpha_per_radps", c.alpha_per_radps);
+  t.insert_or_assign("p", c.p);
+  t.insert_or_assign("lambda_per_s", c.lambda_per_s);
+}
+
+void write_alloc(const AllocTuning& c, toml::table& t) {
+  t.insert_or_assign("bandwidth_radps", to_toml_array(c.bandwidth_radps));
+  t.insert_or_assign("w_engine", c.w_engine);
+  t.insert_or_assign("w_brake", c.w_brake);
+}
+
+void write_mpc_act(const MpcActTuning& c, toml::table& t) {
+  const char* keys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    t.insert_or_assign(keys[i], c.q[i]);
+  t.insert_or_assign("r_move", to_toml_array(c.r_move));
+  t.insert_or_assign("effort_eps", c.effort_eps);
+  t.insert_or_assign("horizon", static_cast<std::int64_t>(c.horizon));
+  toml::array b;
+  for (int x : c.blocks)
+    b.push_back(static_cast<double>(x));
+  t.insert_or_assign("blocks", std::move(b));
+}
+
 void write_engine(const EngineConfig& c, toml::table& t) {
   t.insert_or_assign("mode", std::string(to_string(c.mode)));
   t.insert_or_assign("limit_reference", std::string(to_string(c.limit_reference)));
@@ -262,17 +367,23 @@ void write_monitor(const ActuatorMonitorConfig& c, toml::table& t) {
 }
 
 void to_config(const ControlConfig& c, toml::table& root) {
-  toml::table sup, lqr, mpc, smc, eng, mon;
+  toml::table sup, lqr, mpc, smc, mpc_act, smc_exp, alloc, eng, mon;
   write_supervisor(c.supervisor, sup);
   write_lqr(c.lqr, lqr);
   write_mpc(c.mpc, mpc);
   write_smc(c.smc, smc);
+  write_mpc_act(c.mpc_act, mpc_act);
+  write_smc_exp(c.smc_exp, smc_exp);
+  write_alloc(c.alloc, alloc);
   write_engine(c.engine, eng);
   write_monitor(c.monitor, mon);
   root.insert_or_assign("supervisor", std::move(sup));
   root.insert_or_assign("lqr", std::move(lqr));
   root.insert_or_assign("mpc", std::move(mpc));
   root.insert_or_assign("smc", std::move(smc));
+  root.insert_or_assign("mpc_act", std::move(mpc_act));
+  root.insert_or_assign("smc_exp", std::move(smc_exp));
+  root.insert_or_assign("alloc", std::move(alloc));
   root.insert_or_assign("engine", std::move(eng));
   root.insert_or_assign("monitor", std::move(mon));
 }

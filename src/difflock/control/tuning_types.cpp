@@ -13,6 +13,12 @@ std::string_view to_string(ControllerKind k) noexcept {
       return "mpc";
     case ControllerKind::smc:
       return "smc";
+    case ControllerKind::mpc_act:
+      return "mpc_act";
+    case ControllerKind::smc_exp:
+      return "smc_exp";
+    case ControllerKind::alloc:
+      return "alloc";
   }
   return "none";
 }

@@ -40,7 +40,11 @@
 
 namespace difflock::control {
 
-enum class ControllerKind : std::uint8_t { none, lqr, mpc, smc };
+/// The thesis's three (lqr, mpc, smc) and the extensions of issue 16, each a name of its own:
+/// mpc_act (horizon MPC with the actuator dynamics, mpc_act.hpp), smc_exp (SMC with the
+/// exponential reaching law, smc_exp.hpp), alloc (control allocation without online
+/// optimization, alloc.hpp). New kinds are appended: the values of the first four are kept.
+enum class ControllerKind : std::uint8_t { none, lqr, mpc, smc, mpc_act, smc_exp, alloc };
 /// Engine-torque modes (thesis §5.7, DESIGN.md §4).
 enum class EngineMode : std::uint8_t {
   zero,         ///< u_e = 0 (pedal released)
@@ -132,6 +136,56 @@ struct SmcTuning {
   double effort_eps = 1e-9;                   ///< ε of ε‖u‖²
 };
 
+/// SMC with an exponential reaching law (smc_exp.hpp). Shares K, Q, φ and ε of [smc]'s
+/// meaning; its own table is [smc_exp].
+struct SmcExpTuning {
+  std::array<double, 3> k{27.5, 27.5, 27.5};  ///< reaching gains K near the surface, rad/s²
+  std::array<double, 3> q{1.0, 1e3, 1.0};     ///< Q_SMC
+  double phi_radps = 2.5;                     ///< boundary layer
+  double effort_eps = 1e-9;                   ///< ε of ε‖u‖²
+  /// Fallaha et al.'s N(s) = δ0 + (1 − δ0) exp(−α |s|^p): the gain K/N(s) grows from K at
+  /// the surface to K/δ0 far from it.
+  double delta0 = 0.25;
+  double alpha_per_radps = 0.4;  ///< α (with p = 1: 1/α = 2.5 rad/s is the transition)
+  double p = 1.0;
+  /// Proportional term −λ s of the reaching law (Gao & Hung's exponential law; thesis
+  /// §5.5.1's "term proportional to the sliding surface"), 1/s.
+  double lambda_per_s = 0.0;
+};
+
+/// Control allocation (alloc.hpp): a desired rate of every transformed speed from a
+/// proportional law, distributed to engine and brakes by a fixed weighted pseudo-inverse
+/// with saturation redistribution.
+struct AllocTuning {
+  /// Closed-loop bandwidth of the average, the primary and the secondary differences, rad/s.
+  std::array<double, 3> bandwidth_radps{2.0, 10.0, 10.0};
+  /// Allocation weights W of ‖u‖²_W: engine, brakes (a brake torque costs as much as
+  /// w_brake/w_engine times the engine torque).
+  double w_engine = 1.0;
+  double w_brake = 1.0;
+};
+
+/// Horizon MPC on the model with the actuator dynamics (mpc_act.hpp).
+struct MpcActTuning {
+  std::array<double, 3> q{1e4, 1e4, 1e4};                      ///< q1 avg, q2 primary, q3 secondary
+  std::array<double, 5> r_move{1e-2, 1e-2, 1e-2, 1e-2, 1e-2};  ///< on request moves ΔU
+  double effort_eps = 1e-6;             ///< ε on ‖U‖² (least effort, uniqueness)
+  int horizon = 20;                     ///< prediction horizon, ECU ticks
+  std::array<int, 3> blocks{1, 3, 16};  ///< move blocks, ticks (sum = horizon)
+};
+
+/// What the ECU knows of its actuators, per channel (engine, brakes): dead time, first-order
+/// lag and rate limit. Set by the integrator (the simulator: from [truck]), like the
+/// actuator monitor's nominal response; used by the actuator-aware controllers.
+struct ActuatorModel {
+  double engine_dead_time_s = 0.020;
+  double engine_lag_s = 0.120;
+  double engine_rate_limit_Nm_per_s = 0.0;  ///< 0: none
+  double brake_dead_time_s = 0.010;
+  double brake_lag_s = 0.030;
+  double brake_rate_limit_Nm_per_s = 200000.0;  ///< 0: none
+};
+
 struct EngineConfig {
   EngineMode mode = EngineMode::free;
   /// The cap of limit_only (key engine.limit_reference); the thesis's meaning is held.
@@ -145,6 +199,10 @@ struct ControlConfig {
   LqrTuning lqr;
   MpcTuning mpc;
   SmcTuning smc;
+  MpcActTuning mpc_act;
+  SmcExpTuning smc_exp;
+  AllocTuning alloc;
+  ActuatorModel actuators;  ///< not a tuning: the integrator sets it (see ActuatorModel)
   EngineConfig engine;
   /// Actuator-monitor thresholds from [monitor]. Its nominal actuator response (dead times,
   /// lags) is not a tuning: the integrator sets it from what the ECU knows of its actuators.

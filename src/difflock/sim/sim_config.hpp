@@ -46,9 +46,11 @@ struct SimConfig {
 /// 250 MB of doubles in memory and as CSV. The default 30 s run records 3 000 rows.
 inline constexpr long long kMaxTraceRows = 500000;
 
-/// Controllers `sim.controller` accepts.
+/// Controllers `sim.controller` accepts (and every CLI's --controller): the thesis's lqr,
+/// mpc, smc and issue 16's mpc_act, smc_exp, alloc (control/tuning_types.hpp).
 inline const std::vector<std::string>& controller_names() {
-  static const std::vector<std::string> names{"none", "lqr", "mpc", "smc"};
+  static const std::vector<std::string> names{"none",    "lqr",     "mpc",  "smc",
+                                              "mpc_act", "smc_exp", "alloc"};
   return names;
 }
 

@@ -83,6 +83,14 @@ std::shared_ptr<const ControllerFactory> controller_factory(const ConfigTable& r
   mon.engine_lag_s = t.engine_lag_s;
   mon.brake_dead_time_s = t.brake_dead_time_s;
   mon.brake_lag_s = t.brake_lag_s;
+  // ... and, for the actuator-aware controllers, their whole response with the rate limit.
+  control::ActuatorModel& act = design.config.actuators;
+  act.engine_dead_time_s = t.engine_dead_time_s;
+  act.engine_lag_s = t.engine_lag_s;
+  act.engine_rate_limit_Nm_per_s = 0.0;  // the plant's engine has none (plant.cpp)
+  act.brake_dead_time_s = t.brake_dead_time_s;
+  act.brake_lag_s = t.brake_lag_s;
+  act.brake_rate_limit_Nm_per_s = t.brake_rate_limit_Nm_per_s;
   // ... and its engine's idle governor and AMT release (issue 13), in the engaged gear.
   mon.gear_ratio = i_g;
   mon.gearbox_efficiency = t.gearbox_efficiency;

@@ -11,6 +11,7 @@
 
 #include "difflock/common/config.hpp"
 #include "difflock/common/error.hpp"
+#include "difflock/sim/sim_config.hpp"
 #include "difflock/study/builtin_grids.hpp"
 
 namespace difflock::study {
@@ -195,9 +196,11 @@ Grid parse_grid(std::string_view toml_text, const std::string& source) {
   if (const auto* c = root.get("controller")) {
     if (!c->is_string()) fail(source, c, "controller", "expected a string");
     grid.controller = c->value<std::string>().value_or("");
-    if (grid.controller != "lqr" && grid.controller != "mpc" && grid.controller != "smc" &&
-        grid.controller != "none") {
-      fail(source, c, "controller", "expected \"lqr\", \"mpc\", \"smc\" or \"none\"");
+    const auto& names = sim::controller_names();
+    if (std::find(names.begin(), names.end(), grid.controller) == names.end()) {
+      fail(source, c, "controller",
+           "expected \"lqr\", \"mpc\", \"smc\", \"mpc_act\", \"smc_exp\", \"alloc\" or "
+           "\"none\"");
     }
   }
   if (const auto* a = root.get("axis")) {
