@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "difflock/common/error.hpp"
 #include "difflock/control/alloc.hpp"
 #include "difflock/control/calibration_json.hpp"
 #include "difflock/control/controller.hpp"
@@ -179,7 +180,6 @@ TEST(SmcExp, FollowsTheExponentialReachingLawWhenUnconstrained) {
   const Models m;
   SmcExpTuning t;
   t.lambda_per_s = 3.0;
-  t.effort_eps = 1e-15;
   SmcExpController c(t, m.open, m.locked);
   EXPECT_DOUBLE_EQ(c.reaching_gain(10.0, 0.0), 10.0);
   EXPECT_NEAR(c.reaching_gain(10.0, 1e3), 10.0 / t.delta0, 1e-9);
@@ -193,6 +193,7 @@ TEST(SmcExp, FollowsTheExponentialReachingLawWhenUnconstrained) {
     p.u_max = Vec5::Constant(1e7);
     Vec5 u;
     ASSERT_EQ(c.step(p, u).status, ControllerStatus::ok);
+    // ε‖u‖² (1e-9) moves the minimizer off the exact law by about ε‖u‖ / (b² q): < 1e-3.
     const Eigen::Vector4d sdot =
         m.open.B_t * u + m.open.G_t * p.force - Eigen::Vector4d(p.ref_avg_rate, 0.0, 0.0, 0.0);
     const Eigen::Vector4d k = map_weights(4, t.k[0], t.k[1], t.k[2]);
@@ -200,7 +201,7 @@ TEST(SmcExp, FollowsTheExponentialReachingLawWhenUnconstrained) {
       const double si = p.omega(i) - p.ref(i);
       const double want = -c.reaching_gain(k(i), si) * std::clamp(si / t.phi_radps, -1.0, 1.0) -
                           t.lambda_per_s * si;
-      EXPECT_NEAR(sdot(i), want, 1e-4 * (1.0 + std::abs(want))) << trial << " " << i;
+      EXPECT_NEAR(sdot(i), want, 1e-3 * (1.0 + std::abs(want))) << trial << " " << i;
     }
   }
 }
@@ -282,7 +283,8 @@ TEST(MpcAct, SettlesOnItsOwnModelWithSlowBrakesInsideTheRateLimit) {
   ControlProblem<4> p;
   p.omega << 30.0, 6.0, 2.0, -1.0;
   p.ref << 28.0, 0.85, 0.85, -0.85;
-  p.force << 30000.0, -3000.0, 1500.0, 800.0;
+  // Forces the actuators can hold: the engine balances the average at 1200 N m (of 2400).
+  p.force << -m.open.B_t(0, 0) * 1200.0 / m.open.G_t(0, 0), -3000.0, 1500.0, 800.0;
   p.u_min.setZero();
   p.u_max << 2400.0, Vec5::Constant(20000.0).tail<4>();
   // Plant: actuator lag states y, delay lines (newest first).

@@ -21,19 +21,37 @@ namespace sim = difflock::sim;
 using difflock::test::prepared;
 using difflock::test::resolved_number;
 
+namespace {
+
+std::vector<std::string> overrides(const char* controller, bool slow) {
+  std::vector<std::string> o;
+  o.emplace_back("sim.trace_decimation=1");
+  o.emplace_back("sim.duration_s=20");
+  o.emplace_back("sim.controller=");
+  o.back().append(controller);
+  if (slow) {
+    o.emplace_back("truck.brake_dead_time_s=0.03");
+    o.emplace_back("truck.brake_lag_s=0.06");
+  }
+  return o;
+}
+
+std::string label(const char* scenario, const char* controller, bool slow) {
+  std::string w(scenario);
+  w.append("/").append(controller);
+  if (slow) w.append("/slow brakes");
+  return w;
+}
+
+}  // namespace
+
 TEST(NewControllersClosedLoop, RequestsWithinLimitsAndLocksOnlyInsideTheWindow) {
   for (const char* controller : {"mpc_act", "smc_exp", "alloc"}) {
     for (const char* scenario : {"split-mu", "gravel"}) {
       for (bool slow : {false, true}) {
-        if (slow && std::string(scenario) == "split-mu") continue;
-        std::vector<std::string> o{std::string("sim.controller=") + controller,
-                                   "sim.trace_decimation=1", "sim.duration_s=20"};
-        if (slow) {
-          o.push_back("truck.brake_dead_time_s=0.03");
-          o.push_back("truck.brake_lag_s=0.06");
-        }
-        const std::string what =
-            std::string(scenario) + "/" + controller + (slow ? "/slow brakes" : "");
+        if (slow && scenario[0] == 's') continue;  // split-mu: default brakes only
+        const std::vector<std::string> o = overrides(controller, slow);
+        const std::string what = label(scenario, controller, slow);
         const sim::PreparedScenario prep = prepared(scenario, o);
         const difflock::test::LockWindow window = difflock::test::lock_window(prep);
         auto world = prep.plant->create(prep.sim.h_s, prep.sim.lock_at_start);

@@ -17,10 +17,10 @@
 // ṡ = −ε sgn(s) − k s); λ = 0 by default, so the default law is Fallaha's alone.
 // δ0 = 1 and λ = 0 give the thesis's SMC exactly (tests/control assert it).
 //
-// Default constants (one rule, no per-road tuning): K, Q, φ, ε are the thesis SMC's
-// representative tuning; δ0 = 0.25 makes the far-field gain 4 k = 110 rad/s² (above the
-// 20 rad/s ÷ 10 ms the brakes can follow it costs nothing: the QP saturates at the brake
-// limits); α = 1/φ puts the change from k/δ0 to k at |s| ≈ φ, p = 1.
+// Default constants (one rule for every road, no per-case tuning): K, Q, φ, ε are the thesis
+// SMC's representative tuning ([smc]'s defaults); δ0 = 0.25 makes the far-field gain 4k
+// (reaching four times faster from far away, where the brakes saturate anyway); α = 1/φ
+// (0.4 s/rad) puts the change from k/δ0 to k at |s| ≈ φ; p = 1; λ = 0.
 
 #include <Eigen/Core>
 
