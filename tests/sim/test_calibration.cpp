@@ -170,9 +170,9 @@ TEST(CalibrationJson, ValidationNamesTheKey) {
               j["vehicle"]["mass_kg"] = "heavy";
             }).find("key 'vehicle.mass_kg': expected a number, got \"heavy\""),
             std::string::npos);
-  EXPECT_NE(bad([](auto& j) {
-              j["controller"] = "pid";
-            }).find("key 'controller': expected one of none|lqr|mpc|smc, got \"pid\""),
+  EXPECT_NE(bad([](auto& j) { j["controller"] = "pid"; })
+                .find("key 'controller': expected one of none|lqr|mpc|smc|mpc_act|smc_exp|alloc, "
+                      "got \"pid\""),
             std::string::npos);
   EXPECT_NE(bad([](auto& j) {
               j["estimator"]["open"]["Phi"].erase(0);
