@@ -10,3 +10,6 @@ difflock_add_test(NAME test_control_invariants SOURCES test_invariants.cpp
 difflock_add_test(NAME test_control_actuator_monitor SOURCES test_actuator_monitor.cpp
                   LIBS difflock::control)
 difflock_add_test(NAME test_control_supervisor_driver SOURCES test_supervisor_driver.cpp LIBS difflock::control)
+# Issue 16: mpc_act, smc_exp, alloc and the factored box QP.
+difflock_add_test(NAME test_control_new_controllers SOURCES test_new_controllers.cpp
+                  LIBS difflock::control difflock::calibration difflock::test_support)

@@ -34,3 +34,6 @@ endif()
 # release after a short patch, every registered controller.
 difflock_add_test(NAME test_sim_driver_supervision SOURCES test_driver_supervision.cpp
   LIBS difflock::sim difflock::test_support)
+# Issue 16's controllers in the closed loop: limits and the engagement window.
+difflock_add_test(NAME test_sim_new_controllers SOURCES test_new_controllers_closed_loop.cpp
+  LIBS difflock::sim)
