@@ -144,9 +144,9 @@ TEST(CalibrationJson, ValidationNamesTheKey) {
   };
   EXPECT_EQ(error_of("{"), error_of("{")) << "deterministic";
   EXPECT_NE(error_of("{").find("cal.json: not valid JSON"), std::string::npos) << error_of("{");
-  EXPECT_NE(bad([](auto& j) { j["version"] = 2; })
-                .find("key 'version': unsupported calibration version 2 (this difflock reads "
-                      "version 1)"),
+  EXPECT_NE(bad([](auto& j) { j["version"] = 1; })
+                .find("key 'version': unsupported calibration version 1 (this difflock reads "
+                      "version 2)"),
             std::string::npos);
   EXPECT_NE(bad([](auto& j) { j["format"] = "x"; }).find("key 'format': expected"),
             std::string::npos);

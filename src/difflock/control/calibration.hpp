@@ -25,7 +25,7 @@
 namespace difflock::control {
 
 /// Format version of Calibration and of its JSON form; bumped on any incompatible change.
-inline constexpr int kCalibrationVersion = 1;
+inline constexpr int kCalibrationVersion = 2;
 
 template <int R, int C>
 using Mat = Eigen::Matrix<double, R, C>;
