@@ -52,8 +52,6 @@ class Trace {
   /// Index of a column, or -1.
   int column(std::string_view name) const noexcept;
   double at(std::size_t row, std::size_t col) const noexcept { return data_[row * cols() + col]; }
-  /// How column `col` is written (real, flag 0/1, phase by name).
-  ColumnKind kind(std::size_t col) const noexcept { return kinds_[col]; }
   /// Column `col` as a new vector (for tests and analysis).
   std::vector<double> column_values(std::size_t col) const;
 
