@@ -13,9 +13,9 @@ namespace difflock::plant::testing {
 struct Scenario {
   std::string road = "split_mu";  ///< "split_mu" or "gravel"
   std::string layout = "6x4";
-  double h_s = 1e-3;
-  double ecu_s = 0.01;  ///< driver rate
-  LockMask locks = 0;   ///< held from t = 0 (closed by hand at the start)
+  double h_s = PlantConfig{}.h_s;  ///< the plant's default step (the laws must hold at it)
+  double ecu_s = 0.01;             ///< driver rate
+  LockMask locks = 0;              ///< held from t = 0 (closed by hand at the start)
 };
 
 inline int gear_of(const Scenario& s) {

@@ -122,7 +122,7 @@ TEST(Differentials, OpenSplitsTorqueEquallyLockedEqualizesSpeed) {
     }
     w_old = w;
   });
-  EXPECT_GT(checked, 3000);
+  EXPECT_GT(checked, std::llround(3.0 / h));  // most of the 3.5 s after t = 2.5 s
   EXPECT_GT(p.outputs().omega_radps[0] - p.outputs().omega_radps[1], 5.0);  // it did spin
 
   // Locked: the differential-side nodes turn together (the wheels follow through their
@@ -201,7 +201,8 @@ TEST(SteadyStart, TruckHoldsItsSpeedOnTheApproach) {
     const auto y0 = p.outputs();
     PlantInput in;
     in.engine_request_Nm = p.steady_state_engine_torque_Nm();
-    for (int k = 0; k < 1000; ++k)
+    // One second, still on the approach (the section starts 20 m ahead of the front axle).
+    for (long long k = 0; k < std::llround(1.0 / s.h_s); ++k)
       p.step(in);
     const auto& y = p.outputs();
     EXPECT_NEAR(y.v_mps, y0.v_mps, 1e-9 * y0.v_mps) << road;

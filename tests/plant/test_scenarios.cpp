@@ -2,6 +2,7 @@
 // by hand, and the step-size convergence study that fixes the default h.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -55,51 +56,60 @@ TEST(SplitMu, AllLockedByHandItClimbs) {
   EXPECT_EQ(p.outputs().mu[0], 0.1);  // really on the ice
 }
 
-// Measured with the transient-slip tires, stick/slip brakes and the AMT clutch (issue 13),
-// max relative change of v and the wheel speeds at 10 s when h is halved:
-//   split-mu: h = 2 ms 5.6e-5, 1 ms 2.7e-5, 0.5 ms 1.3e-5
-//   gravel:   h = 2 ms 1.7e-3, 1 ms 8.3e-4, 0.5 ms 3.9e-4   (first order: halves with h)
-// (with the force-lag tires before: 4.1e-4 / 2.1e-4 split-mu, 5.7e-4 / 1.2e-4 gravel at
-// 2 / 1 ms). Gravel needs the finer step: its friction map varies on the 0.1 m scale and
-// the relaxation length there is a few cm (sigma = C_Fk / C_x shrinks with mu), so the
-// tire time constant sigma / v is a few ms. h = 1 ms stays the default.
-// With the compliant shafts (issue 13, item 7) the wheel speeds carry the wheel-end mode on
-// the half shafts (~4.5 Hz, excited on gravel by the friction map), and the changes are
-//   split-mu: h = 2 ms 1.0e-4, 1 ms 4.9e-5, 0.5 ms 2.4e-5
-//   gravel:   h = 2 ms 2.6e-3, 1 ms 1.3e-3, 0.5 ms 6.1e-4   (still first order)
-// so the bound at the default step is 2e-3 (was 1e-3 for the rigid driveline), and the
-// first order is asserted: each halving halves the change (ratio 1.6..2.6).
-TEST(Convergence, HalvingTheStepConvergesAtFirstOrder) {
-  for (const char* road : {"split_mu", "gravel"}) {
-    double worst = 0.0;
-    double prev = 0.0;
-    for (double h : {2e-3, 1e-3, 5e-4}) {
-      Scenario a, b;
-      a.road = b.road = road;
-      a.h_s = h;
-      b.h_s = h / 2;
-      Plant pa = testing::make_plant(a), pb = testing::make_plant(b);
-      testing::run(pa, a, 10.0, [](Plant&) {});
-      testing::run(pb, b, 10.0, [](Plant&) {});
-      const auto& ya = pa.outputs();
-      const auto& yb = pb.outputs();
-      double rel = std::fabs(ya.v_mps - yb.v_mps) / std::fabs(yb.v_mps);
-      for (int i = 0; i < ya.n_wheels; ++i) {
+// The step-size study that fixes the default h: the relative error of v and every wheel speed
+// at 10 s (open loop, PI driver) against a reference run at h = 1/16 ms.
+//
+// The scheme before issue 13's speed work (symplectic Euler with the tire forces of the step's
+// start, implicit-Euler slip relaxation, the previous step's acceleration in the loads) was
+// first order; at its default h = 1 ms the error against the same reference was
+//   split-mu 9.09e-5, gravel 2.43e-3   (2 ms: 1.91e-4 / 4.98e-3; 0.5 ms: 4.21e-5 / 1.12e-3).
+// The staggered scheme (plant.hpp, "Integration") takes the tire forces, loads, friction and
+// resistance at the middles of the steps and relaxes the slips with the exact exponential:
+// second order on split-mu; on gravel the friction map (kinks every 0.1 m at a few cm of
+// relaxation length) and the loose-surface switch of rolling resistance leave a first-order
+// part, so there the order lies between one and two. The default h = 2.5 ms is the largest
+// divisor of the 10 ms ECU period whose error stays below the old default's on both roads,
+// which this test asserts (the old default's errors are the bounds); it also asserts that
+// every halving of h at least halves the error (ratio >= 1.6, as the old test did for the
+// step changes) and, on split-mu, the second order (ratio >= 3).
+TEST(Convergence, TheDefaultStepIsAsAccurateAsTheOldOneAndHalvingConverges) {
+  struct Road {
+    const char* name;
+    double old_default_error;  // the first-order scheme at h = 1 ms (above)
+    double min_ratio;          // error(h) / error(h/2)
+  };
+  for (const Road& road : {Road{"split_mu", 9.09e-5, 3.0}, Road{"gravel", 2.43e-3, 1.6}}) {
+    const auto final_state = [&](double h) {
+      Scenario s;
+      s.road = road.name;
+      s.h_s = h;
+      Plant p = testing::make_plant(s);
+      testing::run(p, s, 10.0, [](Plant&) {});
+      return p.outputs();
+    };
+    const PlantOutputs ref = final_state(1.0 / 16000.0);
+    const auto error = [&](const PlantOutputs& y) {
+      double rel = std::fabs(y.v_mps - ref.v_mps) / std::fabs(ref.v_mps);
+      for (int i = 0; i < y.n_wheels; ++i) {
         const auto k = static_cast<std::size_t>(i);
         rel = std::max(
-            rel, std::fabs(ya.omega_radps[k] - yb.omega_radps[k]) / std::fabs(yb.omega_radps[k]));
+            rel, std::fabs(y.omega_radps[k] - ref.omega_radps[k]) / std::fabs(ref.omega_radps[k]));
       }
-      std::printf(
-          "%s: h = %.4g s vs h/2: max relative change of v and wheel speeds at 10 s = %.3e\n", road,
-          h, rel);
-      if (h == 1e-3) worst = rel;
-      if (prev > 0.0) {
-        EXPECT_GT(prev / rel, 1.6) << road << " h = " << h;
-        EXPECT_LT(prev / rel, 2.6) << road << " h = " << h;
+      return rel;
+    };
+    const double h_default = PlantConfig{}.h_s;
+    double prev = 0.0;
+    for (double h : {h_default, h_default / 2, h_default / 4}) {
+      const double e = error(final_state(h));
+      std::printf("%s: h = %.4g ms: max relative error of v and wheel speeds at 10 s = %.3e\n",
+                  road.name, h * 1e3, e);
+      if (h == h_default) {
+        EXPECT_LT(e, road.old_default_error) << road.name << " at the default h";
+      } else {
+        EXPECT_GT(prev / e, road.min_ratio) << road.name << " h = " << h;
       }
-      prev = rel;
+      prev = e;
     }
-    EXPECT_LT(worst, 2e-3) << road << " at the default h = 1 ms";
   }
 }
 

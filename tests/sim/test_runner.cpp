@@ -16,6 +16,8 @@ using sim::testing::ToyWorld;
 namespace {
 sim::SimConfig config(double duration_s = 10.0) {
   sim::SimConfig c;
+  c.h_s = ToyParams{}.h_s;  // the toy world's own step (the closed forms below use it)
+  c.trace_decimation = c.steps_per_tick();
   c.duration_s = duration_s;
   return c;
 }

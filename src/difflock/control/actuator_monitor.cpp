@@ -191,7 +191,7 @@ ActuatorFault ActuatorMonitor::update(
                                  : dw_avg;
     s_ += dw_m - c * dv - Ts_ * drive;
     ring_[static_cast<std::size_t>(ring_pos_)] = s_;
-    ring_pos_ = (ring_pos_ + 1) % window_;
+    if (++ring_pos_ == window_) ring_pos_ = 0;
     ring_fill_ = std::min(ring_fill_ + 1, window_);
     if (ring_fill_ == window_) {
       // Least-squares slope over the window; the oldest sample sits at ring_pos_.
@@ -201,9 +201,16 @@ ActuatorFault ActuatorMonitor::update(
       for (int j = 0; j < window_; ++j)
         s_mean += ring_[static_cast<std::size_t>(j)];
       s_mean /= n;
+      // In two runs (ring_pos_ to the end, then from the start) instead of a modulo per
+      // sample: the same terms in the same order.
       double num = 0.0;
-      for (int j = 0; j < window_; ++j) {
-        const auto idx = static_cast<std::size_t>((ring_pos_ + j) % window_);
+      const int tail = window_ - ring_pos_;
+      for (int j = 0; j < tail; ++j) {
+        const auto idx = static_cast<std::size_t>(ring_pos_ + j);
+        num += (static_cast<double>(j) - j_mean) * (ring_[idx] - s_mean);
+      }
+      for (int j = tail; j < window_; ++j) {
+        const auto idx = static_cast<std::size_t>(j - tail);
         num += (static_cast<double>(j) - j_mean) * (ring_[idx] - s_mean);
       }
       const double slope = num / (n * (n * n - 1.0) / 12.0) / Ts_;

@@ -469,6 +469,7 @@ void Plant::init_steady_state(double v_mps) {
     // Steady state: the transient slip equals the slip, the force is its Magic Formula value
     // (= F to the bisection's precision).
     kappa_[k] = kappa;
+    sigma_[k] = tps[k].B * tps[k].C * tps[k].mu * Fz_[k] / truck_.tire_longitudinal_stiffness_Npm;
     mu_[k] = tps[k].mu;
     F_[k] = tps[k].mu * Fz_[k] * magic_formula_shape(s.B, s.C, s.E, kappa);
   }
@@ -855,16 +856,19 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   double Ftot = 0.0;
   for (int i = 0; i < nw; ++i)
     Ftot += F_[static_cast<std::size_t>(i)];
+  // The resistance at the middle of the step (v extrapolated with the last step's
+  // acceleration) and the position by the trapezoidal rule: second order, like the tires.
   const double v_old = v_;
+  const double v_mid = v_ + 0.5 * h * a_;
   double R = 0.0;
   if (cfg_.grade_on) R += grade_force_N_;
   if (cfg_.rolling_resistance_on) {
     R += roll_force_by_loose_N_[static_cast<std::size_t>(loose_)] *
-         std::clamp(v_ / kRollingZeroSpeed_mps, -1.0, 1.0);
+         std::clamp(v_mid / kRollingZeroSpeed_mps, -1.0, 1.0);
   }
-  if (cfg_.aero_on) R += aero_coeff_ * v_ * std::fabs(v_);
+  if (cfg_.aero_on) R += aero_coeff_ * v_mid * std::fabs(v_mid);
   v_ += h * (Ftot - R) / m;
-  x_ += h * v_;
+  x_ += h * 0.5 * (v_old + v_);
 
   // Energy accounting (exact for this scheme, see the notes at the top).
   double wb = 0.0, wt = 0.0;
@@ -901,19 +905,41 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
     out_.work_clutch_J -= e0 - kinetic_energy_n<NS>();
   }
 
-  // Tires: loads with the previous step's acceleration, then the transient slips relax
-  // toward the slip of the new speeds (implicit Euler, stable for any relaxation length,
-  // tire.hpp), and the forces are the Magic Formula of the transient slips at the new
-  // friction and loads.
-  compute_loads_n<NW>(a_ + truck_.gravity_mps2 * sin_a_);
+  // Tires, staggered by half a step (see the header): the forces computed here act over the
+  // next step, so they are taken at its middle t + h/2. The loads use the acceleration
+  // extrapolated to then from the last two steps (2 a_new - a_old: no algebraic loop between
+  // load transfer and tire forces, and second order where the previous step's acceleration
+  // was first order), the friction the position x + v h / 2. The transient slips, which
+  // live at the middles of the steps, relax over [t - h/2, t + h/2] toward the slip of the
+  // new speeds (the midpoint of that interval) with the exponential of the relaxation at the
+  // interval's mean relaxation length: second order, exact in steady state, and stable for
+  // any relaxation length (sigma -> 0 gives the steady-state slip at once).
+  const double a_new = (v_ - v_old) / h;
+  compute_loads_n<NW>(2.0 * a_new - a_ + truck_.gravity_mps2 * sin_a_);
   const double vabs = std::max(std::fabs(v_), truck_.slip_min_speed_mps);
   const double hv = h * vabs;
+  const double inv_v = 1.0 / vabs;
   const double inv_cx = 1.0 / truck_.tire_longitudinal_stiffness_Npm;
+  const double x_force = x_ + 0.5 * h * v_;
+  const auto relax = [hv, inv_v](double& kappa, double& sigma_last, double sigma,
+                                 double slip_speed) noexcept {
+    // exp(-z) as its (1, 2) Pade approximant (1 - z/3) / (1 + 2z/3 + z^2/6), third order
+    // (relative error 1.2 % at z = 1, 1e-4 at z = 0.25), cut to 0 from z = 3 on (exp(-3) =
+    // 0.05) where it would turn negative: the decay stays in [0, 1], so the scheme stays
+    // exact in steady state and stable for any relaxation length, at a quarter of std::exp's
+    // cost (four per step were 4 % of a closed loop).
+    const double z = hv / (0.5 * (sigma_last + sigma));
+    const double decay =
+        z < 3.0 ? (1.0 - z * (1.0 / 3.0)) / (1.0 + z * (2.0 / 3.0 + z * (1.0 / 6.0))) : 0.0;
+    sigma_last = sigma;
+    const double steady = slip_speed * inv_v;
+    kappa = steady + decay * (kappa - steady);
+  };
   int loose = 0;
   double yaw = 0.0;
   for (int i = 0; i < nw; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const double d = x_ + wheel_offset_m_[k];
+    const double d = x_force + wheel_offset_m_[k];
     const Track track = wside_[k] == 0 ? Track::left : Track::right;
     const TrackPoint tp = road_.at(d, track);
     const double wk = w[wshaft_[k]];
@@ -930,13 +956,13 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
       mu_k = fa * ta.mu + (1.0 - fa) * ts.mu;
       const double sigma =
           (fa * ta.B * ta.C * ta.mu + (1.0 - fa) * ts.B * ts.C * ts.mu) * Fz_[k] * inv_cx;
-      kappa_[k] = (sigma * kappa_[k] + h * (r * wk - v_)) / (sigma + hv);
+      relax(kappa_[k], sigma_[k], sigma, r * wk - v_);
       F_[k] = Fz_[k] * (fa * ta.mu * magic_formula_shape(ta.B, ta.C, ta.E, kappa_[k]) +
                         (1.0 - fa) * ts.mu * magic_formula_shape(ts.B, ts.C, ts.E, kappa_[k]));
     } else {
       loose += tp.loose ? 1 : 0;
       const double sigma = tp.B * tp.C * tp.mu * Fz_[k] * inv_cx;
-      kappa_[k] = (sigma * kappa_[k] + h * (r * wk - v_)) / (sigma + hv);
+      relax(kappa_[k], sigma_[k], sigma, r * wk - v_);
       F_[k] = tp.mu * Fz_[k] * magic_formula_shape(tp.B, tp.C, tp.E, kappa_[k]);
     }
     mu_[k] = mu_k;
@@ -949,7 +975,7 @@ PlantStatus Plant::step_n(const PlantInput& in) noexcept {
   }
   loose_ = loose;
   crr_ = crr_by_loose_[static_cast<std::size_t>(loose)];
-  a_ = (v_ - v_old) / h;
+  a_ = a_new;
   t_ += h;
 
   // Outputs (the per-wheel ones are written above).

@@ -24,18 +24,31 @@
 //   in.lock_request = mask;                   // bit k = lock differential k
 //   for (...) { p.step(in); const plant::PlantOutputs& y = p.outputs(); ... }
 //
-// Integration: semi-implicit (symplectic) Euler with fixed step h: shaft speeds and the
-// vehicle speed are advanced with the forces at the start of the step, then the transient
-// slips relax toward the slip of the new speeds (implicit Euler, tire.hpp) and the forces are the
-// Magic Formula of the new transient slips at the friction and loads of the new position. The shaft
-// update is exactly power-consistent (see the notes in plant.cpp). The normal loads of a step use
-// the acceleration of the previous step (a one-step lag that avoids an algebraic loop between load
-// transfer and tire forces); they are clamped with redistribution so that they are never negative
-// and always sum to m g cos(grade). Actuator torques enter a step as the mean of the actuator
-// outputs at its two ends. Default h = 1 ms, from the step-halving study in
-// tests/plant/test_scenarios.cpp: halving h changes v and every wheel speed at t = 10 s (open loop,
-// PI driver) by 4.9e-5 (split-mu) and 1.3e-3 (gravel) relative
-// (first order; with the compliant shafts, whose wheel-end mode gravel excites).
+// Integration: fixed step h, staggered (leapfrog-like) between the driveline and the tires,
+// second order for the smooth parts. The shaft speeds and the vehicle speed are advanced with
+// the tire forces of the step's middle (computed at the end of the step before), the
+// actuator torques as the mean of the actuator outputs at the step's two ends, the
+// resistance at the middle speed (extrapolated with the last step's acceleration) and the
+// shaft springs by the trapezoidal rule; the position by the trapezoidal rule. Then the tire
+// forces for the next step are the Magic Formula of the transient slips at the middle of that
+// step: the slips relax over the step from one middle to the next toward the slip of the new
+// speeds (the midpoint of that interval) with the exponential of the relaxation (tire.hpp;
+// stable and exact in steady state for any relaxation length, so the stiff tire transient of
+// low friction needs no small step), at the friction of the position x + v h / 2
+// and at normal loads from the acceleration extrapolated to that time from the last two steps
+// (no algebraic loop between load transfer and tire forces). The loads are clamped with
+// redistribution so that they are never negative and always sum to m g cos(grade). The shaft
+// update is exactly power-consistent (see the notes in plant.cpp); the compliant shafts are
+// implicit (trapezoidal) and the brakes' and the clutch's stick/slip is decided inside the
+// step, so neither needs a small step. outputs() after a step therefore reports the tire
+// force, friction, load and transient slip that act over the next step (the speeds and the
+// position are those of the step's end).
+// Default h = 2.5 ms, from the step-size study in tests/plant/test_scenarios.cpp: the relative
+// error of v and every wheel speed at t = 10 s (open loop, PI driver) against a run at
+// h = 1/16 ms is 4.7e-5 (split-mu) and 1.4e-3 (gravel), below the 9.1e-5 and 2.4e-3 of the
+// first-order scheme at its default of 1 ms that this one replaced (issue 13: the same
+// accuracy at 2.5 times the step). Second order on split-mu; on gravel the friction map's
+// kinks and the loose-surface switch of the rolling resistance leave a first-order part.
 //
 // Compliant shafts (TruckParams propshaft_*, halfshaft_*): every driven wheel end is its own
 // node, joined by a linear spring-damper (twist theta, torque k theta + c dtheta/dt) to a
@@ -105,8 +118,8 @@ struct PlantConfig {
   /// A custom driveline tree (driveline::from_config / load_layout); its own ratios and
   /// shaft inertias are used. Empty: the built-in `layout` with the truck's ratios.
   std::optional<driveline::Topology> topology;
-  int gear = 9;       ///< 1-based, fixed during a run
-  double h_s = 1e-3;  ///< plant step; the dead times should be multiples of it
+  int gear = 9;         ///< 1-based, fixed during a run
+  double h_s = 2.5e-3;  ///< plant step; the dead times should be multiples of it
   ClutchParams clutch{};
   double x0_m = 0.0;  ///< initial road position of the steer (front) axle
   /// Resistance switches (the power-balance test turns them off).
@@ -336,6 +349,7 @@ class Plant {
   std::array<double, kMaxWheels> Fz_{};
   std::array<double, kMaxWheels> kappa_{};  ///< transient slips (tire states)
   std::array<double, kMaxWheels> mu_{};     ///< friction under each wheel (last step)
+  std::array<double, kMaxWheels> sigma_{};  ///< relaxation length of the last tire update
   /// Last slip_for_force_fraction() result per wheel (init_steady_state).
   struct SlipMemo {
     double B = 0.0, C = 0.0, E = 0.0, fraction = 0.0, kappa = 0.0;

@@ -21,8 +21,11 @@
 // tire_longitudinal_stiffness_Npm): the relaxation length is the slip stiffness over the
 // carcass stiffness (Pacejka 7.2), so it shrinks with friction and load and the contact
 // patch stays a spring of fixed stiffness C_x (on ice sigma is a few cm, on dry asphalt
-// ~0.6 m). The plant integrates it with implicit Euler (stable for any sigma, exact in
-// steady state; sigma -> 0 gives the steady-state slip), and since |sin(C atan(.))| <= 1,
+// ~0.6 m). The plant integrates it over a step as for the step's mean speed, slip speed and
+// relaxation length, k'+ = k_ss + exp(-h |V| / sigma) (k' - k_ss) with k_ss the regularized
+// slip below and exp(-z) to third order in z, within [0, 1] (second order overall, stable for
+// any sigma, exact in steady state; sigma -> 0 gives the steady-state slip at once), and
+// since |sin(C atan(.))| <= 1,
 // |F_x| <= mu_peak F_z at every step by construction. In steady state k' equals the
 // regularized slip (r w - v) / max(|v|, v_min). Where the contact patch (length
 // TruckParams::tire_contact_length_m) straddles the start of a road section, mu_peak, the

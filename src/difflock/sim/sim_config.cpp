@@ -39,8 +39,9 @@ long long SimConfig::steps_per_tick() const noexcept {
 SimConfig sim_config_from(const ConfigTable& t) {
   SimConfig c;
   using R = NumberRule;
-  // The tire relaxation lag sigma/|v| and the wheel dynamics need steps of a millisecond or
-  // less; below 10 us a run is over 1e8 steps (and Ts/h over 1e4), nothing gains from it.
+  // The default 2.5 ms is the step-size study's (plant.hpp); the wheel-end and tire modes
+  // (~14 Hz) bound it well below 10 ms. Below 10 us a run is over 1e8 steps (and Ts/h over
+  // 1e4), nothing gains from it.
   c.h_s = t.number("h_s", c.h_s, R::closed(1e-5, 0.01, "explicit plant integration step"));
   c.ecu_period_s = t.number("ecu_period_s", c.ecu_period_s,
                             R::closed(1e-3, 0.1, "ECU tasks run at 1..100 ms; the thesis: 10 ms"));

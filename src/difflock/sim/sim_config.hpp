@@ -2,13 +2,13 @@
 // The [sim] table: closed-loop runner settings (design time; from_config may throw).
 //
 //   [sim]
-//   h_s = 0.001              # plant step; must divide ecu_period_s
+//   h_s = 0.0025             # plant step; must divide ecu_period_s (plant.hpp: why 2.5 ms)
 //   ecu_period_s = 0.01      # ECU period Ts: sensors sampled, ECU ticked
 //   duration_s = 30.0        # run ends with failure "timeout" when reached unsynchronized
 //   hold_after_lock_s = 2.0  # keep running this long after the last lock, then stop
 //   end_on_lock = true       # false: run to duration_s even after all locks engaged
 //   stop_speed_mps = 0.1     # vehicle counted as stopped below this speed -> "stopped"
-//   trace_decimation = 10    # plant steps per trace row (default: one row per ECU tick)
+//   trace_decimation = 4     # plant steps per trace row (default: one row per ECU tick)
 //   controller = "none"      # none | lqr | mpc | smc
 //   lock_at_start = []       # dog clutches engaged at t = 0 and held ("ia", "iw_front", "iw_rear")
 //   lock_request = []        # lock requests held by hand from t = 0 (engage through the window)
@@ -27,13 +27,13 @@ namespace difflock::sim {
 inline constexpr std::array<const char*, kDiffs> kDiffNames{"ia", "iw_front", "iw_rear"};
 
 struct SimConfig {
-  double h_s = 1e-3;
+  double h_s = 2.5e-3;
   double ecu_period_s = 0.01;
   double duration_s = 30.0;
   double hold_after_lock_s = 2.0;
   bool end_on_lock = true;
   double stop_speed_mps = 0.1;
-  long long trace_decimation = 10;
+  long long trace_decimation = 4;  ///< sim_config_from: steps_per_tick() unless set
   std::string controller = "none";
   std::array<bool, kDiffs> lock_at_start{};
   std::array<bool, kDiffs> lock_request{};
