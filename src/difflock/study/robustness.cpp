@@ -240,8 +240,9 @@ Overrides robustness_sample(const std::filesystem::path& out_dir, const Robustne
   o.push_back({"sensors.seed", std::to_string(100 + i)});
   const double dead = brakes.random ? r.uniform(0.0, 0.05) : brakes.dead_time_s;
   const double lag = brakes.random ? r.uniform(0.01, 0.15) : brakes.lag_s;
-  // Dead times are whole plant steps (1 ms).
-  o.push_back({rob.dead_time_key, num(std::round(dead * 1000.0) / 1000.0)});
+  // A dead time is a whole number of plant steps: sampled on a 5 ms grid, a multiple of the
+  // default step (2.5 ms) and of 1 ms.
+  o.push_back({rob.dead_time_key, num(std::round(dead * 200.0) / 200.0)});
   o.push_back({rob.lag_key, num(lag)});
   return o;
 }
