@@ -118,6 +118,29 @@ def write_synthetic_study(root: Path, mpc_fastest: bool = True) -> Path:
                                  2.0 + 10 * (lag + dead), 0.3, 5000, 8000, ok=ok))
                 i += 1
         _write_runs(root / "brake_actuator" / road / "runs.csv", rows)
+    # The robustness campaign and the authority map (study/robustness.hpp's columns).
+    rob = []
+    for cls in ("default", "slow", "random"):
+        for j, (variant, ctrl) in enumerate((("lqr", "lqr"), ("smc", "smc"), ("smc+driver", "smc"))):
+            act = 18 + j
+            syn = act - 2 - j
+            rob.append({"class": cls, "variant": variant, "controller": ctrl, "runs": 40,
+                        "activated": act, "synchronized": syn, "released": j,
+                        "success_rate": syn / act, "ci_lo": syn / act - 0.2,
+                        "ci_hi": min(1.0, syn / act + 0.1), "resolved_rate": 1.0,
+                        "within_limit_rate": 0.3, "median_t_sync_s": 2.0 + j,
+                        "median_v_loss_mps": 0.1 * j, "failures": "aborted:timeout 2"})
+    _write_runs(root / "robustness" / "summary.csv", rob)
+    cells = []
+    for dead in (0.0, 0.02, 0.05):
+        for lag in (0.01, 0.06, 0.15):
+            for rate in (20000, 200000):
+                rate_ok = 0.9 - 4 * dead - lag
+                cells.append({"dead_time_s": dead, "lag_s": lag, "rate_limit_Nm_per_s": rate,
+                              "runs": 30, "activated": 20, "within_limit": round(20 * rate_ok),
+                              "rate": rate_ok, "ci_lo": rate_ok - 0.2, "ci_hi": rate_ok + 0.1,
+                              "meets": "false", "meets_with_ci": "false"})
+    _write_runs(root / "robustness" / "authority.csv", cells)
     est = root / "estimator"
     _trace(est / "trace.csv", "split_mu", 3)
     (est / "metrics.json").write_text(json.dumps({"t_start_s": 2.0, "lock_times_s": {"ia": 3.0, "iw_front": 4.5}}))

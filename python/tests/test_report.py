@@ -68,7 +68,7 @@ class ReportTest(unittest.TestCase):
     def test_every_figure_made_and_png_non_empty(self):
         missing = [(f.name, f.missing) for f in self.figures if f.path is None]
         self.assertEqual(missing, [])
-        self.assertEqual(len(self.figures), 13)
+        self.assertEqual(len(self.figures), 15)
         for f in self.figures:
             data = f.path.read_bytes()
             self.assertTrue(data.startswith(PNG_MAGIC), f.name)
@@ -207,7 +207,7 @@ class ReportTest(unittest.TestCase):
         parallel = {f.name: f for f in self.figures}
         with tempfile.TemporaryDirectory() as d:
             study = write_synthetic_study(Path(d) / "s")
-            for part in ("engine_modes", "representative", "sweeps"):
+            for part in ("engine_modes", "representative", "sweeps", "robustness"):
                 shutil.rmtree(study / part)
             (study / "coupling.json").unlink()
             old = os.environ.get("DIFFLOCK_REPORT_JOBS")
@@ -233,7 +233,7 @@ class ReportTest(unittest.TestCase):
 
     def test_html_embeds_every_figure(self):
         text = self.html.read_text()
-        self.assertEqual(len(re.findall(r'<img class="figure"', text)), 13)
+        self.assertEqual(len(re.findall(r'<img class="figure"', text)), 15)
         self.assertNotIn('src="figures/', text)  # self-contained
 
     def test_api_trace_draws_the_study_figure(self):
@@ -311,7 +311,7 @@ class WorkersTest(unittest.TestCase):
 
     def test_other_figures_one_worker_equals_parallel(self):
         names = [f.name for f in _fixture()[2] if f.name not in self.TRACES]
-        self.assertEqual(len(names), 7)
+        self.assertEqual(len(names), 9)
         self._compare(names)
 
 
@@ -337,7 +337,7 @@ class ChromiumTest(unittest.TestCase):
             m = re.search(r'data-figures="(\d+)/(\d+)"', dom.stdout)
             self.assertIsNotNone(m, "the page's load script did not run")
             self.assertEqual(m.group(1), m.group(2))
-            self.assertEqual(int(m.group(2)), 13)
+            self.assertEqual(int(m.group(2)), 15)
             # Console errors of the page (Chromium logs them as "CONSOLE" lines).
             console_errors = [l for l in dom.stderr.splitlines()
                               if "CONSOLE" in l and ("Uncaught" in l or "Error" in l)]

@@ -37,7 +37,7 @@ endif()
 difflock_add_test(NAME test_study_plan SOURCES test_study.cpp LIBS difflock::study)
 
 # Through the executable: sweep vs simulate bit for bit, thread counts, Ctrl-C.
-difflock_add_test(NAME test_study_cli SOURCES test_sweep_cli.cpp LIBS nlohmann_json::nlohmann_json)
+difflock_add_test(NAME test_study_cli SOURCES test_sweep_cli.cpp LIBS difflock::study nlohmann_json::nlohmann_json)
 add_dependencies(test_study_cli difflock_cli)
 difflock_add_test(NAME test_study_sim_run SOURCES test_sim_run.cpp LIBS difflock::study)
 difflock_add_test(NAME test_study_reproduction SOURCES test_reproduction.cpp LIBS difflock::study difflock::linalg)

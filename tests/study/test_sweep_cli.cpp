@@ -22,6 +22,9 @@
 #include <thread>
 #include <vector>
 
+#include "difflock/study/robustness.hpp"
+#include "difflock/study/study.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -238,8 +241,18 @@ TEST(StudyCli, WholeStudyWritesEveryPartAndTheReport) {
   ASSERT_EQ(run(kExe + " study --jobs 2 --out " + out.string()), 0);
   const auto manifest = nlohmann::json::parse(read(out / "study.json"));
   // The study grids (1877 runs, issue 6), the reproduction profile with two grids (2 x
-  // (750 sweeps + 1000 engine modes)) and the five departures (1500 runs, issue 14).
-  EXPECT_EQ(manifest["runs"], 1877 + 3500 + 1500);
+  // (750 sweeps + 1000 engine modes)), the five departures of issue 14 (1500 runs) and the
+  // three supervision departures of issue 16 (3 x 750), then the robustness campaign (every
+  // variant on every brake class's samples) and the authority map (cells x samples).
+  const difflock::study::StudyDefinition def;
+  const difflock::study::RobustnessDefinition rob;
+  std::size_t samples = 0;
+  for (const auto& c : rob.classes)
+    samples += c.runs;
+  const std::size_t campaign = difflock::study::robustness_variants(def, rob).size() * samples;
+  const std::size_t authority = rob.dead_time_s.size() * rob.lag_s.size() *
+                                rob.rate_limit_Nm_per_s.size() * rob.authority_runs;
+  EXPECT_EQ(manifest["runs"], 1877 + 3500 + 1500 + 2250 + campaign + authority);
   std::printf("study: %s s simulation wall, %s runs/s\n",
               manifest["simulation_wall_s"].dump().c_str(), manifest["runs_per_s"].dump().c_str());
   for (const char* road : {"split_mu", "gravel"}) {
