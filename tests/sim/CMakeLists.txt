@@ -21,14 +21,14 @@ add_dependencies(test_sim_calibration difflock_cli)
 difflock_add_test(NAME test_sim_trace_mat SOURCES test_trace_mat.cpp
   LIBS difflock::trace_mat PkgConfig::MATIO nlohmann_json::nlohmann_json)
 # trace.mat through another tool: scipy.io.loadmat against trace.csv and metrics.json of the
-# same run (python/tests/test_trace_mat.py). Debian's own python3 first: it has scipy.
+# same run (python/tests/test_trace_mat.py, run by pytest). Debian's own python3 first: it has scipy.
 find_program(DIFFLOCK_SCIPY_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(DIFFLOCK_SCIPY_PYTHON)
   add_test(NAME trace_mat_scipy
-           COMMAND ${DIFFLOCK_SCIPY_PYTHON} -m unittest -v test_trace_mat
+           COMMAND ${DIFFLOCK_SCIPY_PYTHON} -m pytest -q -p no:cacheprovider test_trace_mat.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(trace_mat_scipy PROPERTIES TIMEOUT 120
-                       ENVIRONMENT "DIFFLOCK_EXE=$<TARGET_FILE:difflock_cli>")
+                       ENVIRONMENT "DIFFLOCK_EXE=$<TARGET_FILE:difflock_cli>;PYTHONDONTWRITEBYTECODE=1")
 endif()
 # Driver supervision in closed loop (issue 16 item 3): the speed bound on every tick, the
 # release after a short patch, every registered controller.
