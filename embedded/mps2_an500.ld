@@ -14,9 +14,11 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-/* The stack: one region below the top of the data area. 16 KiB holds the start-up
- * (the Calibration is built on it, about 8.4 KiB) and the tick (measured by stack painting). */
-__stack_size = 16K;
+/* The stack: one region below the top of the data area. 160 KiB holds the start-up (the
+ * Calibration is built on it: about 8.4 KiB for the thesis controllers, about 90 KiB since
+ * the Calibration carries mpc_act's fixed 20-tick horizon storage, issue 16) and the tick
+ * (measured by stack painting). */
+__stack_size = 160K;
 
 ENTRY(Reset_Handler)
 

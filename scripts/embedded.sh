@@ -40,8 +40,10 @@ fi
 
 # Budgets, chosen from the values measured when they were set (README), with about 30-40 %
 # headroom so that a real growth fails and a small change does not.
-FLASH_BUDGET=${FLASH_BUDGET:-65536}   # 64 KiB; measured 44 260..45 684 B
-RAM_BUDGET=${RAM_BUDGET:-32768}       # 32 KiB; measured 23 840 B (the Ecu object: 22 960 B)
+FLASH_BUDGET=${FLASH_BUDGET:-98304}   # 96 KiB; measured 66 636..68 060 B (44 260..45 684 B before issue 16)
+RAM_BUDGET=${RAM_BUDGET:-147456}      # 144 KiB; measured 114 104 B, mostly the Ecu object: it
+                                      # holds mpc_act's horizon storage whichever controller
+                                      # runs (23 840 B before issue 16)
 STACK_BUDGET=${STACK_BUDGET:-2048}    # 2 KiB; measured 1 472 B per tick
 ICOUNT_SHIFT=6                        # one instruction = 64 ns of virtual time
 
