@@ -170,25 +170,14 @@ def simulate(scenario="split-mu", controller="smc", engine_mode=None, overrides=
     return Result(trace, json.loads(metrics), config)
 
 
-def _convert(text):
-    if text == "":
-        return None
-    if text == "true":
-        return True
-    if text == "false":
-        return False
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
 def _rows(runs_csv_text):
     """runs.csv text -> list of dicts: numbers float (run int), true/false bool, empty None."""
+    from .plot._common import parse_cell  # the report's cell rule; no matplotlib at import
+
     reader = csv.DictReader(io.StringIO(runs_csv_text))
     rows = []
     for r in reader:
-        row = {k: _convert(v) for k, v in r.items()}
+        row = {k: parse_cell(v) for k, v in r.items()}
         if isinstance(row.get("run"), float):
             row["run"] = int(row["run"])
         rows.append(row)

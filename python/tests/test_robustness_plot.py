@@ -1,19 +1,16 @@
 """difflock.plot.robustness on a synthetic robustness/ directory (issue 16 items 4, 5).
 
-Loaded by file path, so the test needs neither the native module nor the package's
-__init__ files (python/difflock/__init__.py belongs to the Python API)."""
+Imported from the source tree: difflock.plot needs neither the native module nor a build."""
 
-import importlib.util
 import os
+import sys
 import tempfile
 import unittest
 from pathlib import Path
 
 os.environ.setdefault("MPLBACKEND", "Agg")
-_PATH = Path(__file__).resolve().parents[1] / "difflock" / "plot" / "robustness.py"
-_spec = importlib.util.spec_from_file_location("difflock_plot_robustness", _PATH)
-robustness = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(robustness)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from difflock.plot import robustness  # noqa: E402 (after the path it needs)
 
 SUMMARY = """class,variant,controller,runs,activated,synchronized,released,success_rate,ci_lo,ci_hi,resolved_rate,within_limit_rate,median_t_sync_s,median_v_loss_mps,failures
 default,smc,smc,40,38,30,0,0.789,0.637,0.889,0.789,0.5,1.2,0.3,"timeout 8"

@@ -189,14 +189,16 @@ def legend(ax, **kw):
         ax.legend(**kw)
 
 
-def save(fig, out: Path, close: bool = True) -> Path:
+def save(fig, out: Path, close: bool = True, tight: bool = True) -> Path:
     """Writes `fig` as PNG to `out` (tight layout, 110 dpi) through a temporary file and a
     rename, like every file difflock writes: an interrupted report leaves the previous figure
     or none, never a truncated PNG. `close` releases the figure afterwards (the report);
-    the public functions keep it open for the caller."""
+    the public functions keep it open for the caller. `tight=False` keeps a layout the
+    figure set itself (e.g. a colorbar shared by several axes)."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:
         fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")

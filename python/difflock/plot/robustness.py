@@ -16,8 +16,9 @@ directory gives [].
 from __future__ import annotations
 
 import csv
-import os
 from pathlib import Path
+
+from . import _common as C
 
 
 def _rows(path: Path) -> list[dict]:
@@ -30,21 +31,6 @@ def _num(text: str) -> float:
         return float(text)
     except (TypeError, ValueError):
         return float("nan")
-
-
-def _save(fig, out: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
-        plt.close(fig)
-    return out
 
 
 def campaign_figure(summary_csv: Path, out: Path) -> Path:
@@ -79,7 +65,7 @@ def campaign_figure(summary_csv: Path, out: Path) -> Path:
     ax.set_xlabel("synchronized / activated (95 % Wilson interval)")
     ax.set_title("Robustness campaign")
     ax.legend(loc="lower right", fontsize="small")
-    return _save(fig, out)
+    return C.save(fig, out)
 
 
 def authority_figure(authority_csv: Path, out: Path) -> Path:
@@ -120,15 +106,7 @@ def authority_figure(authority_csv: Path, out: Path) -> Path:
     if image is not None:
         fig.colorbar(image, ax=list(axes[0]), shrink=0.8, label="synchronized within limit")
     fig.suptitle("Actuator authority map (* meets the required rate)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
-        plt.close(fig)
-    return out
+    return C.save(fig, out, tight=False)
 
 
 def robustness_figures(study: Path, out_dir: Path) -> list[Path]:
@@ -145,8 +123,6 @@ def robustness_figures(study: Path, out_dir: Path) -> list[Path]:
 
 def figures() -> list:
     """The report's figures of this family: (Figure, draw(study, out) -> notes)."""
-    from . import _common as C
-
     def _campaign(study: Path, out: Path) -> list[str]:
         src = Path(study) / "robustness" / "summary.csv"
         if not src.is_file():
