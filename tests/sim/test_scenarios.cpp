@@ -169,7 +169,8 @@ TEST(Scenarios, SplitMuSpinsUpWithoutControlAndClimbsLockedByHand) {
               largest, worst);
   EXPECT_GT(largest,
             1e-3);  // the left (ice) and right (wet) half shafts do carry different torques
-  EXPECT_LT(worst, 1e-6 * largest);  // rounding (and the half-shaft stubs' equality between projections)
+  // Rounding, and the half-shaft stubs' equality between projections.
+  EXPECT_LT(worst, 1e-6 * largest);
 }
 
 TEST(Scenarios, FirstTraceRowIsTheRealState) {
