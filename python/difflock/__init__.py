@@ -198,29 +198,28 @@ def sweep(scenario, controller, grid="thesis", jobs=None, overrides=None):
 
 
 def study(out_dir, jobs=None, force=False):
-    """The whole thesis study, as `difflock study --no-report`, in this process's C++ thread
-    pool; returns the directory written. difflock.dask.study runs it on a cluster."""
+    """The whole thesis study with the robustness campaign and the authority map, as
+    `difflock study --no-report`, in this process's C++ thread pool; returns the directory
+    written. difflock.dask.study runs it on a cluster."""
+    core = _native()
+    threads = core.resolve_jobs(jobs or 0)
+    return _run_study(core, out_dir, force, threads,
+                      lambda specs: core.run_specs(specs, threads, True))
+
+
+def _run_study(core, out_dir, force, jobs, run):
+    """Drives a StudyJob (study/whole_study.hpp) stage by stage, each stage's runs through
+    `run(specs) -> [(metrics_json, files), ...]`: the authority map (stage 2) is planned
+    from the campaign's results (stage 1), as in `difflock study`."""
     import time  # noqa: PLC0415
 
-    core = _native()
     job = core.StudyJob(os.fspath(out_dir), force)
-    specs = job.specs()
-    threads = core.resolve_jobs(jobs or 0)
-    t0 = time.perf_counter()
-    results = core.run_specs(specs, threads, True)
-    wall = time.perf_counter() - t0
-    return job.finish(results, _manifest(core, threads, wall, len(specs)))
-
-
-def _manifest(core, jobs, wall_s, runs):
-    return json.dumps(
-        {
-            "difflock_version": core.version,
-            "jobs": jobs,
-            "simulation_wall_s": wall_s,
-            "runs_per_s": runs / wall_s if wall_s > 0 else 0.0,
-        }
-    )
+    while not job.done():
+        specs = job.specs()
+        t0 = time.perf_counter()
+        results = run(specs)
+        job.submit(results, time.perf_counter() - t0)
+    return job.finish(json.dumps({"difflock_version": core.version, "jobs": jobs}))
 
 
 _MATRICES = ("B", "G", "T", "B_tilde", "G_tilde", "T_inv", "G_tilde_forces")

@@ -21,9 +21,8 @@ from __future__ import annotations
 
 import math
 import os
-import time
 
-from . import _manifest, _native, _rows, _sets
+from . import _native, _rows, _run_study, _sets
 
 __all__ = ["sweep", "study", "run_chunk", "default_chunk"]
 
@@ -86,12 +85,9 @@ def sweep(client, scenario, controller, grid="thesis", chunk=None, overrides=Non
 def study(client, out_dir, force=False, chunk=None):
     """The whole `difflock study --no-report` on the workers of `client`; writes out_dir
     (staged and renamed into place when complete, as the CLI does) and returns its path.
-    study.json records the cluster's worker threads as "jobs"."""
+    Its two stages (the study with the robustness campaign, then the authority map of the
+    campaign's best variant) each go to the cluster in turn. study.json records the
+    cluster's worker threads as "jobs"."""
     core = _native()
-    _worker_threads(client)
-    job = core.StudyJob(os.fspath(out_dir), force)
-    specs = job.specs()
-    t0 = time.perf_counter()
-    results, threads = _run(client, specs, chunk)
-    wall = time.perf_counter() - t0
-    return job.finish(results, _manifest(core, threads, wall, len(specs)))
+    threads = _worker_threads(client)
+    return _run_study(core, out_dir, force, threads, lambda specs: _run(client, specs, chunk)[0])

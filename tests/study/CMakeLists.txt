@@ -43,3 +43,4 @@ difflock_add_test(NAME test_study_sim_run SOURCES test_sim_run.cpp LIBS difflock
 difflock_add_test(NAME test_study_reproduction SOURCES test_reproduction.cpp LIBS difflock::study difflock::linalg)
 # Robustness campaign and authority map (issue 16): Wilson interval, plan, thread counts.
 difflock_add_test(NAME test_study_robustness SOURCES test_robustness.cpp LIBS difflock::study)
+difflock_add_test(NAME test_study_whole SOURCES test_whole_study.cpp LIBS difflock::study)

@@ -1,6 +1,7 @@
 // `difflock study [--out DIR] [--jobs N]`: the whole thesis study with built-in defaults
 // (issue 6) and the robustness campaign with its authority map (issue 16; a second stage,
-// since the map is for the campaign's best variant), then the report. Layout of DIR:
+// since the map is for the campaign's best variant: study/whole_study.hpp, which the Python
+// package and Dask drive the same way), then the report. Layout of DIR:
 // src/difflock/study/study.hpp and the header of python/difflock_report.py.
 //
 // Ctrl-C: the runs in flight finish, nothing is written, a previous DIR stays as it was.
@@ -16,10 +17,9 @@
 #include "difflock/cli/report_runner.hpp"
 #include "difflock/cli/sweep_support.hpp"
 #include "difflock/common/output_dir.hpp"
-#include "difflock/study/robustness.hpp"
 #include "difflock/study/sim_run.hpp"
-#include "difflock/study/study.hpp"
 #include "difflock/study/thread_pool.hpp"
+#include "difflock/study/whole_study.hpp"
 
 namespace difflock::cli {
 namespace {
@@ -33,11 +33,7 @@ struct StudyOptions {
 
 int run_study(const StudyOptions& o) {
   StagedOutputDir out(o.out, output_request("study", o.force));
-  const study::StudyDefinition def;
-  const study::RobustnessDefinition rob;
-  study::StudyPlan plan = study::make_study_plan(out.staging(), def);
-  study::write_robustness_roads(out.staging(), rob);
-  study::append_robustness_campaign(plan, out.staging(), rob);
+  study::WholeStudy whole(out.staging());
   const auto run = study::simulator_run_function();
 
   InterruptGuard interrupt;
@@ -45,48 +41,34 @@ int run_study(const StudyOptions& o) {
   opt.jobs = study::resolve_jobs(o.jobs);
   opt.cancel = &interrupt.flag();
   opt.progress = progress_printer("study");
-  auto r = study::run_sweep(plan.specs, run, opt);
-  // Second stage: the authority map of the campaign's best variant (robustness.hpp).
-  study::RobustnessVariant best;
-  double authority_wall_s = 0.0;
-  if (!r.cancelled) {
-    best = study::best_variant(plan, r.metrics, rob);
-    const std::size_t first = plan.specs.size();
-    study::append_authority_map(plan, out.staging(), rob, best);
-    const std::vector<study::RunSpec> more(plan.specs.begin() + static_cast<std::ptrdiff_t>(first),
-                                           plan.specs.end());
-    auto r2 = study::run_sweep(more, run, opt);
-    authority_wall_s = r2.wall_s;
-    r.wall_s += r2.wall_s;
-    r.cancelled = r2.cancelled;
-    r.completed += r2.completed;
-    r.metrics.insert(r.metrics.end(), r2.metrics.begin(), r2.metrics.end());
+  std::size_t completed = 0;
+  while (!whole.done()) {
+    const std::vector<study::RunSpec> specs(whole.pending().begin(), whole.pending().end());
+    auto r = study::run_sweep(specs, run, opt);
+    completed += r.completed;
+    if (r.cancelled) {
+      std::cerr << "\ndifflock study: interrupted after " << completed << " of at least "
+                << whole.plan().specs.size() << " runs; nothing written, " << out.target().string()
+                << " left as it was\n";
+      return kExitInterrupted;
+    }
+    whole.submit(std::move(r.metrics), r.wall_s);
   }
-  if (r.cancelled) {
-    std::cerr << "\ndifflock study: interrupted after " << r.completed << " of "
-              << plan.specs.size() << " runs; nothing written, " << out.target().string()
-              << " left as it was\n";
-    return kExitInterrupted;
-  }
-  const double runs_per_s = r.wall_s > 0 ? static_cast<double>(plan.specs.size()) / r.wall_s : 0.0;
-  nlohmann::json manifest{{"difflock_version", DIFFLOCK_VERSION},
-                          {"jobs", opt.jobs},
-                          {"simulation_wall_s", r.wall_s},
-                          {"runs_per_s", runs_per_s}};
-  manifest["robustness"] =
-      study::write_robustness_outputs(out.staging(), plan, r.metrics, rob, best);
-  manifest["robustness"]["authority_wall_s"] = authority_wall_s;
-  study::write_study_outputs(out.staging(), plan, r.metrics, study::coupling_data(def), manifest);
+  const double wall_s = whole.wall_s();
+  const std::size_t runs = whole.plan().specs.size();
+  const double runs_per_s = wall_s > 0 ? static_cast<double>(runs) / wall_s : 0.0;
+  whole.write_outputs({{"difflock_version", DIFFLOCK_VERSION}, {"jobs", opt.jobs}});
   out.commit();
   std::size_t ok = 0;
-  for (const auto& m : r.metrics)
+  for (const auto& m : whole.metrics())
     ok += (m.value("synchronized", false) ? 1U : 0U);
   std::printf(
       "difflock study: %zu runs (%zu synchronized) simulated in %.2f s wall on %u threads "
       "(%.0f runs/s); wrote %s\n",
-      plan.specs.size(), ok, r.wall_s, opt.jobs, runs_per_s, out.target().string().c_str());
+      runs, ok, wall_s, opt.jobs, runs_per_s, out.target().string().c_str());
   std::fflush(stdout);
-  if (const int status = non_finite_status("study", r.metrics); status != kExitOk) return status;
+  if (const int status = non_finite_status("study", whole.metrics()); status != kExitOk)
+    return status;
   if (!o.report) return kExitOk;
   return run_report(out.target());
 }

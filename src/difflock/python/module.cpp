@@ -2,11 +2,11 @@
 // the documented API and turns these plain results into numpy arrays, dicts and Result).
 //
 // Every entry point does what the CLI command of the same name does, through the same library
-// calls (sim::simulate_document, study::plan_sweep/probe_sweep/run_sweep, study::make_study_plan
-// and write_study_outputs, driveline::model_json), so results are the CLI's bit for bit. The
-// GIL is released while C++ runs; a Python controller takes it back for its own step only.
-// difflock::InputError becomes difflock.InputError (a ValueError) with the CLI's message and
-// the attributes file, line, key and problem.
+// calls (sim::simulate_document, study::plan_sweep/probe_sweep/run_sweep, study::WholeStudy,
+// driveline::model_json), so results are the CLI's bit for bit. The GIL is released while C++ runs;
+// a Python controller takes it back for its own step only. difflock::InputError becomes
+// difflock.InputError (a ValueError) with the CLI's message and the attributes file, line, key and
+// problem.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -31,6 +31,7 @@
 #include "difflock/study/sweep.hpp"
 #include "difflock/study/sweep_plan.hpp"
 #include "difflock/study/thread_pool.hpp"
+#include "difflock/study/whole_study.hpp"
 
 namespace py = pybind11;
 
@@ -198,56 +199,78 @@ std::string runs_csv(const std::vector<SpecTuple>& specs,
   return study::format_runs_csv(from_tuples(specs), parse_metrics(metrics_json));
 }
 
-/// The whole `difflock study` in three steps, so that only the middle one (running the
-/// specs) needs to be distributed: the constructor stages the directory and plans the runs,
-/// specs() lists them, finish() writes every result (trace files included) and the study's
-/// files exactly as `difflock study` does, and renames the directory into place.
+/// The whole `difflock study` (study/whole_study.hpp) in steps, so that only the running of
+/// the specs needs to be distributed: the constructor stages the directory and plans stage 1,
+/// specs() lists the current stage's runs, submit() takes their results (writing trace files
+/// that travelled back with them) and plans the next stage, finish() writes the study's files
+/// exactly as `difflock study` does and renames the directory into place.
 class StudyJob {
  public:
   StudyJob(const std::string& out_dir, bool force)
       : out_(std::make_unique<StagedOutputDir>(out_dir,
                                                OutputRequest{"study", DIFFLOCK_VERSION, force})),
-        plan_(study::make_study_plan(out_->staging(), def_)) {}
+        whole_(std::make_unique<study::WholeStudy>(out_->staging())) {}
 
   std::vector<SpecTuple> specs() const {
+    check_open("specs");
     std::vector<SpecTuple> out;
-    out.reserve(plan_.specs.size());
-    for (const auto& s : plan_.specs)
+    const auto pending = whole_->pending();
+    out.reserve(pending.size());
+    for (const auto& s : pending)
       out.push_back(to_tuple(s));
     return out;
   }
 
-  std::string finish(const std::vector<RunTuple>& results, const std::string& manifest_json) {
-    if (!out_) throw py::value_error("StudyJob.finish: already finished");
-    if (results.size() != plan_.specs.size()) {
-      throw py::value_error("StudyJob.finish: " + std::to_string(plan_.specs.size()) +
-                            " runs planned but " + std::to_string(results.size()) + " results");
+  bool done() const { return !whole_ || whole_->done(); }
+  std::size_t stage() const { return whole_ ? whole_->stage() : study::WholeStudy::kStages; }
+
+  void submit(const std::vector<RunTuple>& results, double wall_s) {
+    check_open("submit");
+    if (whole_->done()) throw py::value_error("StudyJob.submit: every stage is already submitted");
+    const auto pending = whole_->pending();
+    if (results.size() != pending.size()) {
+      throw py::value_error("StudyJob.submit: stage " + std::to_string(whole_->stage() + 1) +
+                            " has " + std::to_string(pending.size()) + " runs but " +
+                            std::to_string(results.size()) + " results were given");
     }
-    const nlohmann::json manifest = nlohmann::json::parse(manifest_json);
     std::vector<std::string> texts;
     texts.reserve(results.size());
     for (const auto& r : results)
       texts.push_back(r.first);
     py::gil_scoped_release release;
-    const std::vector<nlohmann::json> metrics = parse_metrics(texts);
+    std::vector<nlohmann::json> metrics = parse_metrics(texts);
     for (std::size_t i = 0; i < results.size(); ++i) {
       if (results[i].second.empty()) continue;
-      std::filesystem::create_directories(plan_.specs[i].trace_dir);
+      std::filesystem::create_directories(pending[i].trace_dir);
       for (const auto& [name, text] : results[i].second)
-        write_file_atomically(plan_.specs[i].trace_dir / name, text);
+        write_file_atomically(pending[i].trace_dir / name, text);
     }
-    study::write_study_outputs(out_->staging(), plan_, metrics, study::coupling_data(def_),
-                               manifest);
+    whole_->submit(std::move(metrics), wall_s);
+  }
+
+  std::string finish(const std::string& manifest_json) {
+    check_open("finish");
+    if (!whole_->done()) {
+      throw py::value_error("StudyJob.finish: stage " + std::to_string(whole_->stage() + 1) +
+                            " has no results yet");
+    }
+    const nlohmann::json manifest = nlohmann::json::parse(manifest_json);
+    py::gil_scoped_release release;
+    whole_->write_outputs(manifest);
     out_->commit();
     const std::string target = out_->target().string();
     out_.reset();
+    whole_.reset();
     return target;
   }
 
  private:
-  study::StudyDefinition def_;
+  void check_open(const char* what) const {
+    if (!out_) throw py::value_error(std::string("StudyJob.") + what + ": already finished");
+  }
+
   std::unique_ptr<StagedOutputDir> out_;
-  study::StudyPlan plan_;
+  std::unique_ptr<study::WholeStudy> whole_;
 };
 
 void translate_input_errors(py::module_& m) {
@@ -359,6 +382,9 @@ PYBIND11_MODULE(_core, m) {
   py::class_<StudyJob>(m, "StudyJob")
       .def(py::init<const std::string&, bool>(), py::arg("out_dir"), py::arg("force") = false)
       .def("specs", &StudyJob::specs)
-      .def("finish", &StudyJob::finish, py::arg("results"), py::arg("manifest_json"));
+      .def("done", &StudyJob::done)
+      .def("stage", &StudyJob::stage)
+      .def("submit", &StudyJob::submit, py::arg("results"), py::arg("wall_s"))
+      .def("finish", &StudyJob::finish, py::arg("manifest_json"));
   m.def("resolve_jobs", [](unsigned jobs) { return study::resolve_jobs(jobs); });
 }

@@ -30,5 +30,5 @@ ${_entries}  };
 " @ONLY)
 
 difflock_add_module(NAME study
-  SOURCES pareto.cpp grid.cpp bandwidth.cpp thread_pool.cpp sweep.cpp sweep_plan.cpp study.cpp sim_run.cpp robustness.cpp ${_generated}
+  SOURCES pareto.cpp grid.cpp bandwidth.cpp thread_pool.cpp sweep.cpp sweep_plan.cpp study.cpp sim_run.cpp robustness.cpp whole_study.cpp ${_generated}
   DEPS difflock::common difflock::control difflock::estimation difflock::driveline difflock::plant difflock::sim difflock::trace_mat tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)

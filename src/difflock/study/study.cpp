@@ -205,10 +205,21 @@ void write_study_outputs(const std::filesystem::path& out_dir, const StudyPlan& 
     const auto it = m.find("synchronized");
     if (it == m.end() || !it->is_boolean() || !it->get<bool>()) ++failed;
   }
+  // Files the study itself wrote (the campaign's road maps) are passed to the runs by their
+  // path in `out_dir`, which is a staging directory renamed at the end; runs.csv records them
+  // relative to the study directory, so it names files that exist and is the same whichever
+  // directory (or machine) the study was written in.
+  const std::string prefix = (out_dir / "").string();
   for (const auto& part : plan.parts) {
-    const std::vector<RunSpec> specs(
+    std::vector<RunSpec> specs(
         plan.specs.begin() + static_cast<std::ptrdiff_t>(part.first),
         plan.specs.begin() + static_cast<std::ptrdiff_t>(part.first + part.count));
+    for (auto& s : specs) {
+      if (s.scenario.starts_with(prefix)) s.scenario.erase(0, prefix.size());
+      for (auto& o : s.overrides) {
+        if (o.value.starts_with(prefix)) o.value.erase(0, prefix.size());
+      }
+    }
     const std::vector<nlohmann::json> m(
         metrics.begin() + static_cast<std::ptrdiff_t>(part.first),
         metrics.begin() + static_cast<std::ptrdiff_t>(part.first + part.count));
