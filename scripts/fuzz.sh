@@ -31,19 +31,35 @@ done
 [ ${#targets[@]} -gt 0 ] || { echo "fuzz: no fuzz targets configured" >&2; exit 1; }
 cmake --build "$build_dir" --parallel "$jobs" --target "${targets[@]}"
 
-status=0
-for t in "${targets[@]}"; do
-  corpus=fuzz/corpus/$t
-  new=$build_dir/corpus-new/$t
-  art=$build_dir/artifacts/$t
+# One fuzzer per core at a time (each libFuzzer process is single-threaded), so the stage
+# takes about targets/cores x seconds; results are printed per target in the fixed order.
+fuzz_one() {
+  local t=$1
+  local corpus=fuzz/corpus/$t new=$build_dir/corpus-new/$t art=$build_dir/artifacts/$t
   mkdir -p "$corpus" "$new" "$art"
-  echo "fuzz: $t for ${seconds}s"
   # -rss_limit_mb/-malloc_limit_mb: a loader that allocates gigabytes on a small input is
   # a finding too. -timeout: one input taking longer than 10 s is a finding.
-  if ! "$build_dir/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-      -malloc_limit_mb=1024 -max_len=8192 -print_final_stats=1 \
-      -artifact_prefix="$art/" "$new" "$corpus" 2>"$build_dir/$t.log"; then
-    echo "fuzz: $t FOUND A PROBLEM (see $build_dir/$t.log, $art/)" >&2
+  "$build_dir/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -malloc_limit_mb=1024 -max_len=8192 -print_final_stats=1 \
+    -artifact_prefix="$art/" "$new" "$corpus" 2>"$build_dir/$t.log"
+}
+status=0
+pids=()
+for i in "${!targets[@]}"; do
+  t=${targets[$i]}
+  echo "fuzz: $t for ${seconds}s"
+  fuzz_one "$t" &
+  pids[$i]=$!
+  # Wait for the oldest running fuzzer once `jobs` are in flight.
+  if [ $((i + 1 - jobs)) -ge 0 ]; then wait "${pids[$((i + 1 - jobs))]}" && rc=0 || rc=$?; rcs[$((i + 1 - jobs))]=$rc; fi
+done
+for i in "${!targets[@]}"; do
+  if [ -z "${rcs[$i]+set}" ]; then wait "${pids[$i]}" && rc=0 || rc=$?; rcs[$i]=$rc; fi
+done
+for i in "${!targets[@]}"; do
+  t=${targets[$i]}
+  if [ "${rcs[$i]}" != 0 ]; then
+    echo "fuzz: $t FOUND A PROBLEM (see $build_dir/$t.log, $build_dir/artifacts/$t/)" >&2
     tail -40 "$build_dir/$t.log" >&2
     status=1
   else
