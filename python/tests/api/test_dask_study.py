@@ -1,12 +1,14 @@
 """difflock.dask.study against `difflock study --no-report`: the whole study (15 067 runs) twice,
 minutes on 2 cores, so it runs only with DIFFLOCK_SLOW=1 (CTest python_dask_study, label
 soak, outside the default suite). The quick suite covers the same plan/run/assemble path
-through difflock.dask.sweep, StudyJob's planning (test_study_job_plan) and its two stages
+through difflock.dask.sweep, StudyJob's planning (test_study_job_plan), its two stages
 driven with closed-form results (test_study_job_stages; the C++ side of the stages, which
-the CLI drives too, is tests/study/test_whole_study.cpp)."""
+the CLI drives too, is tests/study/test_whole_study.cpp) and difflock.dask.study itself on an
+in-process cluster with closed-form runs (test_dask_study_two_stages_equal_in_process)."""
 
 import json
 import os
+import zlib
 from pathlib import Path
 
 import pytest
@@ -71,6 +73,31 @@ def test_study_job_stages(tmp_path):
         job.submit([fixture_result(0)], 0.0)
     with pytest.raises(ValueError, match="no results yet"):
         job.finish("{}")
+
+
+def label_result(spec):
+    """Closed-form result keyed by the run's label (plan order differs between stages)."""
+    return fixture_result(zlib.crc32(spec[0].encode()))
+
+
+def test_dask_study_two_stages_equal_in_process(tmp_path, monkeypatch):
+    # The study's plan, staging and assembly through difflock.dask.study on a real
+    # (in-process) cluster, with the simulator replaced by closed-form results so the quick
+    # suite can afford all 15 000 runs; the simulator path is test_dask_study_equals_cli.
+    monkeypatch.setattr(difflock.dask, "run_chunk",
+                        lambda specs: [label_result(s) for s in specs])
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None, silence_logs=40) as cluster, \
+            distributed.Client(cluster) as c:
+        difflock.dask.study(c, tmp_path / "dask", chunk=2000)
+    difflock._run_study(difflock._native(), tmp_path / "local", False, 2,
+                        lambda specs: [label_result(s) for s in specs])
+    a, b = tmp_path / "local", tmp_path / "dask"
+    assert (a / "robustness" / "authority.csv").is_file()
+    assert files(a) == files(b)
+    for rel in files(a):
+        if rel.name != "study.json":
+            assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
 
 
 @pytest.mark.skipif(os.environ.get("DIFFLOCK_SLOW") != "1", reason="whole study: DIFFLOCK_SLOW=1")
