@@ -246,10 +246,19 @@ std::string calibration_cpp(const dc::Calibration& c, const std::string& origin)
   write_monitor_row(w, "monitor.locked", c.monitor.locked);
   const auto& e = c.estimator;
   w.matrix("estimator.T", e.T);
-  write_observer(w, "estimator.open", e.open);
-  w.matrix("estimator.P_open", e.P_open);
-  write_observer(w, "estimator.locked", e.locked);
-  w.matrix("estimator.P_locked", e.P_locked);
+  if (e.force_model == difflock::estimation::ForceModel::integrated_random_walk) {
+    // The option of issue 16 item 2: only its observers are meaningful.
+    w.choice("estimator.force_model", "difflock::estimation::ForceModel", e.force_model);
+    write_observer(w, "estimator.open_irw", e.open_irw);
+    w.matrix("estimator.P_open_irw", e.P_open_irw);
+    write_observer(w, "estimator.locked_irw", e.locked_irw);
+    w.matrix("estimator.P_locked_irw", e.P_locked_irw);
+  } else {
+    write_observer(w, "estimator.open", e.open);
+    w.matrix("estimator.P_open", e.P_open);
+    write_observer(w, "estimator.locked", e.locked);
+    w.matrix("estimator.P_locked", e.P_locked);
+  }
   switch (c.controller) {
     case dc::ControllerKind::none:
       break;

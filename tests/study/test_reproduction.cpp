@@ -46,6 +46,8 @@ void expect_thesis_options(const toml::table& t, const std::string& label) {
   EXPECT_EQ(num(t, "supervisor", "spin_gone_time_s"), 0.0) << label;
   EXPECT_EQ(num(t, "supervisor", "driver_speed_bound_mps"), 0.0) << label;
   EXPECT_EQ(t["supervisor"]["window_entry_faults"].value<bool>(), false) << label;
+  // The thesis's random-walk tire forces (issue 16 item 2's force model off).
+  EXPECT_EQ(t["estimator"]["force_model"].value<std::string>(), "random_walk") << label;
   EXPECT_EQ(num(t, "smc", "q1"), 1.0) << label;
   EXPECT_EQ(num(t, "smc", "q2"), 1e3) << label;
   EXPECT_EQ(num(t, "smc", "q3"), 1.0) << label;

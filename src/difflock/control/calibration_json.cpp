@@ -71,6 +71,10 @@ const Choice<LimitReference> kLimitReferences[] = {{"held", LimitReference::held
                                                    {"live", LimitReference::live}};
 const Choice<LqrFeedforward> kFeedforwards[] = {{"pinv_saturate", LqrFeedforward::pinv_saturate},
                                                 {"allocated", LqrFeedforward::allocated}};
+// The first entry is the default an optional_choice leaves unwritten.
+const Choice<estimation::ForceModel> kForceModels[] = {
+    {"random_walk", estimation::ForceModel::random_walk},
+    {"integrated_random_walk", estimation::ForceModel::integrated_random_walk}};
 const Choice<RefSidePolicy> kPolicies[] = {{"keep_sign", RefSidePolicy::keep_sign},
                                            {"yaw_cancel", RefSidePolicy::yaw_cancel}};
 
@@ -93,6 +97,11 @@ class Writer {
   void choice(const char* key, E& e, const Choice<E> (&choices)[K]) {
     for (const auto& c : choices)
       if (c.value == e) j_[key] = c.name;
+  }
+  /// Written only when not choices[0] (the default).
+  template <class E, std::size_t K>
+  void optional_choice(const char* key, E& e, const Choice<E> (&choices)[K]) {
+    if (e != choices[0].value) choice(key, e, choices);
   }
   template <int R, int C>
   void matrix(const char* key, Eigen::Matrix<double, R, C>& m) {
@@ -176,6 +185,16 @@ class Reader {
       names += (names.empty() ? "" : "|") + std::string(c.name);
     }
     fail(key, "expected one of " + names + ", got " + excerpt(v));
+  }
+  /// Absent: choices[0] (the default). Present: must be one of them.
+  template <class E, std::size_t K>
+  void optional_choice(const char* key, E& e, const Choice<E> (&choices)[K]) {
+    if (j_.find(key) == j_.end()) {
+      seen_.insert(key);
+      e = choices[0].value;
+      return;
+    }
+    choice(key, e, choices);
   }
   template <int R, int C>
   void matrix(const char* key, Eigen::Matrix<double, R, C>& m) {
@@ -341,11 +360,21 @@ void visit_observer(V& v, estimation::DiscreteObserver<NS>& o, Eigen::Matrix<dou
   v.matrix("P", P);
 }
 
+// The force model (issue 16 option) is written only when it is not the thesis's random walk,
+// so a thesis calibration stays the version-2 file it was (same text, same FMU GUID) and
+// needs no version bump; a reader that predates the option rejects an integrated-random-walk
+// file with "unknown key estimator.force_model" rather than running the wrong observer.
 template <class V>
 void visit_estimator(V& v, estimation::EstimatorCalibration& e) {
+  v.optional_choice("force_model", e.force_model, kForceModels);
   v.matrix("T", e.T);
-  v.object("open", [&](V& w) { visit_observer(w, e.open, e.P_open); });
-  v.object("locked", [&](V& w) { visit_observer(w, e.locked, e.P_locked); });
+  if (e.force_model == estimation::ForceModel::integrated_random_walk) {
+    v.object("open", [&](V& w) { visit_observer(w, e.open_irw, e.P_open_irw); });
+    v.object("locked", [&](V& w) { visit_observer(w, e.locked_irw, e.P_locked_irw); });
+  } else {
+    v.object("open", [&](V& w) { visit_observer(w, e.open, e.P_open); });
+    v.object("locked", [&](V& w) { visit_observer(w, e.locked, e.P_locked); });
+  }
 }
 
 template <class V, int N>
@@ -525,14 +554,27 @@ void cross_check(const Calibration& c, const Reader& r) {
     r.fail("monitor.brake_dead_time_s", "longer than the monitor's 16 ECU ticks");
 
   const auto& e = c.estimator;
-  if (!estimation::covariance_ok<9>(e.P_open, estimation::kCovarianceSymmetryTolerance))
-    r.fail("estimator.open.P", "not symmetric positive definite");
-  if (!estimation::covariance_ok<7>(e.P_locked, estimation::kCovarianceSymmetryTolerance))
-    r.fail("estimator.locked.P", "not symmetric positive definite");
-  if (!(spectral_radius<9>(e.open.Phi) < 1.0))
-    r.fail("estimator.open.Phi", "the discrete observer is not stable (spectral radius >= 1)");
-  if (!(spectral_radius<7>(e.locked.Phi) < 1.0))
-    r.fail("estimator.locked.Phi", "the discrete observer is not stable (spectral radius >= 1)");
+  const char* unstable = "the discrete observer is not stable (spectral radius >= 1)";
+  constexpr double kSym = estimation::kCovarianceSymmetryTolerance;
+  if (e.force_model == estimation::ForceModel::integrated_random_walk) {
+    using estimation::kLockedNsIrw;
+    using estimation::kOpenNsIrw;
+    if (!estimation::covariance_ok<kOpenNsIrw>(e.P_open_irw, kSym))
+      r.fail("estimator.open.P", "not symmetric positive definite");
+    if (!estimation::covariance_ok<kLockedNsIrw>(e.P_locked_irw, kSym))
+      r.fail("estimator.locked.P", "not symmetric positive definite");
+    if (!(spectral_radius<kOpenNsIrw>(e.open_irw.Phi) < 1.0))
+      r.fail("estimator.open.Phi", unstable);
+    if (!(spectral_radius<kLockedNsIrw>(e.locked_irw.Phi) < 1.0))
+      r.fail("estimator.locked.Phi", unstable);
+  } else {
+    if (!estimation::covariance_ok<9>(e.P_open, kSym))
+      r.fail("estimator.open.P", "not symmetric positive definite");
+    if (!estimation::covariance_ok<7>(e.P_locked, kSym))
+      r.fail("estimator.locked.P", "not symmetric positive definite");
+    if (!(spectral_radius<9>(e.open.Phi) < 1.0)) r.fail("estimator.open.Phi", unstable);
+    if (!(spectral_radius<7>(e.locked.Phi) < 1.0)) r.fail("estimator.locked.Phi", unstable);
+  }
 
   const char* not_spd = "not symmetric positive definite (the QP must be strictly convex)";
   switch (c.controller) {

@@ -16,7 +16,10 @@
 //                 (ActuatorMonitorConfig) and "model_open" / "model_locked":
 //                 {b_engine, b_brake, g_avg, t_avg[4], k_avg, k_out} (MonitorModelRow),
 //   "estimator":  {"T": 4x4, "open": {Phi, Gamma_u, Gamma_y0, Gamma_y1, P} (9 states),
-//                  "locked": the same with 7 states} (tire_force_kf.hpp),
+//                  "locked": the same with 7 states} (tire_force_kf.hpp); with the option
+//                 estimator.force_model = integrated_random_walk it starts with
+//                 "force_model": "integrated_random_walk" and has 13 and 10 states (the key
+//                 is absent for the thesis's random walk, so those files are unchanged),
 //   and the section of the controller only:
 //   "lqr": {feedforward, integral_clamp, integral_limit_rads,
 //           "open"/"locked": {K_fb, K_i, K_ff, ff_S, ff_Bs, ff_G, ff_H}},

@@ -1,4 +1,5 @@
 // [estimator] table of the tire-force estimator (Table 4.1 defaults).
+#include <string>
 #include <vector>
 
 #include "difflock/estimation/estimator_tuning.hpp"
@@ -29,6 +30,20 @@ EstimatorTuning from_config(const ConfigTable& tbl) {
   t.q_force = to_arr(tbl.numbers("q_force", to_vec(t.q_force), 4, nonneg));
   t.r_wheel = to_arr(tbl.numbers("r_wheel", to_vec(t.r_wheel), 4, pos));
   t.r_speed = tbl.number("r_speed", t.r_speed, pos);
+  // Option (issue 16): the force model; "random_walk" is the thesis.
+  const std::string model = tbl.string("force_model", force_model_name(t.force_model),
+                                       {force_model_name(ForceModel::random_walk),
+                                        force_model_name(ForceModel::integrated_random_walk)});
+  t.force_model = model == force_model_name(ForceModel::integrated_random_walk)
+                      ? ForceModel::integrated_random_walk
+                      : ForceModel::random_walk;
+  // N²/s³: the force rate's random-walk intensity. Above 1e16 the rate could change by
+  // 10⁷ N/s within one 10 ms tick, a reversal of the largest tire force (µ F_z ≈ 1e5 N) in a
+  // tick, i.e. no rate model at all; below 1 the rate would be constant for hours, and the
+  // rate states' covariance (and gain) degenerate. Read for both models so a typo fails
+  // early; only integrated_random_walk uses it.
+  const NumberRule rate = NumberRule::closed(1.0, 1e16, "a force-rate noise intensity, N^2/s^3");
+  t.q_force_rate = to_arr(tbl.numbers("q_force_rate", to_vec(t.q_force_rate), 4, rate));
   tbl.finish();
   return t;
 }
@@ -45,6 +60,12 @@ void to_config(const EstimatorTuning& t, toml::table& tbl) {
   tbl.insert_or_assign("q_force", arr(t.q_force));
   tbl.insert_or_assign("r_wheel", arr(t.r_wheel));
   tbl.insert_or_assign("r_speed", t.r_speed);
+  tbl.insert_or_assign("force_model", force_model_name(t.force_model));
+  tbl.insert_or_assign("q_force_rate", arr(t.q_force_rate));
+}
+
+std::string force_model_name(ForceModel m) {
+  return m == ForceModel::integrated_random_walk ? "integrated_random_walk" : "random_walk";
 }
 
 }  // namespace difflock::estimation

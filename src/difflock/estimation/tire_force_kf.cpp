@@ -10,28 +10,39 @@ namespace difflock::estimation {
 
 TireForceEstimator::TireForceEstimator(const EstimatorCalibration& c, double mass_kg,
                                        double gravity_mps2) noexcept
-    : mass_kg_(mass_kg),
+    : force_model_(c.force_model),
+      mass_kg_(mass_kg),
       gravity_(gravity_mps2),
       T_(c.T),
       open_(c.open),
       locked_(c.locked),
       P_open_(c.P_open),
-      P_locked_(c.P_locked) {}
+      P_locked_(c.P_locked),
+      open_irw_(c.open_irw),
+      locked_irw_(c.locked_irw),
+      P_open_irw_(c.P_open_irw),
+      P_locked_irw_(c.P_locked_irw) {}
 
 EstimatorCalibration TireForceEstimator::calibration() const noexcept {
   EstimatorCalibration c;
+  c.force_model = force_model_;
   c.T = T_;
   c.open = open_;
   c.locked = locked_;
   c.P_open = P_open_;
   c.P_locked = P_locked_;
+  c.open_irw = open_irw_;
+  c.locked_irw = locked_irw_;
+  c.P_open_irw = P_open_irw_;
+  c.P_locked_irw = P_locked_irw_;
   return c;
 }
 
 void TireForceEstimator::initialize(const Eigen::Matrix<double, kWheels + 1, 1>& y,
                                     double grade_accel, bool ia_locked) noexcept {
   const Eigen::Vector4d w = T_ * y.head<kWheels>();
-  // Forces start at the steady climb (dv/dt = 0): 4 F_avg = m g sin α, no differences.
+  // Forces start at the steady climb (dv/dt = 0): 4 F_avg = m g sin α, no differences, no
+  // force rates.
   const double f_avg = 0.25 * mass_kg_ * grade_accel;
   x_open_.setZero();
   x_open_.head<4>() = w;
@@ -42,6 +53,10 @@ void TireForceEstimator::initialize(const Eigen::Matrix<double, kWheels + 1, 1>&
     x_locked_(i) = w(kLockedKeep[i]);
   x_locked_(3) = y(kWheels);
   x_locked_(4) = f_avg;
+  xi_open_.setZero();
+  xi_open_.head<kOpenNsRw>() = x_open_;
+  xi_locked_.setZero();
+  xi_locked_.head<kLockedNsRw>() = x_locked_;
   y_prev_ = y;
   ia_locked_ = ia_locked;
   initialized_ = true;
@@ -49,20 +64,83 @@ void TireForceEstimator::initialize(const Eigen::Matrix<double, kWheels + 1, 1>&
 
 void TireForceEstimator::publish(double grade_accel) noexcept {
   est_.ia_locked = ia_locked_;
+  const bool irw = force_model_ == ForceModel::integrated_random_walk;
   if (!ia_locked_) {
-    est_.omega = x_open_.head<4>();
-    est_.speed_mps = x_open_(4);
-    est_.force = x_open_.tail<4>();
+    if (!irw) {
+      est_.omega = x_open_.head<4>();
+      est_.speed_mps = x_open_(4);
+      est_.force = x_open_.tail<4>();
+    } else {
+      est_.omega = xi_open_.head<4>();
+      est_.speed_mps = xi_open_(4);
+      est_.force = xi_open_.segment<4>(5);
+      est_.force_rate_Nps = xi_open_.tail<4>();
+    }
   } else {
     est_.omega.setZero();
     est_.force.setZero();
+    est_.force_rate_Nps.setZero();
     for (int i = 0; i < 3; ++i) {
-      est_.omega(kLockedKeep[i]) = x_locked_(i);
-      est_.force(kLockedKeep[i]) = x_locked_(4 + i);
+      const int k = kLockedKeep[i];
+      est_.omega(k) = irw ? xi_locked_(i) : x_locked_(i);
+      est_.force(k) = irw ? xi_locked_(4 + i) : x_locked_(4 + i);
+      if (irw) est_.force_rate_Nps(k) = xi_locked_(7 + i);
     }
-    est_.speed_mps = x_locked_(3);
+    est_.speed_mps = irw ? xi_locked_(3) : x_locked_(3);
   }
   est_.accel_mps2 = 4.0 * est_.force(0) / mass_kg_ - grade_accel;
+}
+
+void TireForceEstimator::switch_rw(bool to_locked) noexcept {
+  if (to_locked) {  // drop ω_ia (index 1) and F_ia (index 6); carry the rest
+    for (int i = 0; i < 3; ++i) {
+      x_locked_(i) = x_open_(kLockedKeep[i]);
+      x_locked_(4 + i) = x_open_(5 + kLockedKeep[i]);
+    }
+    x_locked_(3) = x_open_(4);
+  } else {  // append ω_ia and F_ia at zero
+    x_open_.setZero();
+    for (int i = 0; i < 3; ++i) {
+      x_open_(kLockedKeep[i]) = x_locked_(i);
+      x_open_(5 + kLockedKeep[i]) = x_locked_(4 + i);
+    }
+    x_open_(4) = x_locked_(3);
+  }
+}
+
+void TireForceEstimator::switch_irw(bool to_locked) noexcept {
+  // As switch_rw, with F_ia's rate (index 10) going and coming with F_ia.
+  if (to_locked) {
+    for (int i = 0; i < 3; ++i) {
+      xi_locked_(i) = xi_open_(kLockedKeep[i]);
+      xi_locked_(4 + i) = xi_open_(5 + kLockedKeep[i]);
+      xi_locked_(7 + i) = xi_open_(9 + kLockedKeep[i]);
+    }
+    xi_locked_(3) = xi_open_(4);
+  } else {
+    xi_open_.setZero();
+    for (int i = 0; i < 3; ++i) {
+      xi_open_(kLockedKeep[i]) = xi_locked_(i);
+      xi_open_(5 + kLockedKeep[i]) = xi_locked_(4 + i);
+      xi_open_(9 + kLockedKeep[i]) = xi_locked_(7 + i);
+    }
+    xi_open_(4) = xi_locked_(3);
+  }
+}
+
+template <int NS>
+bool TireForceEstimator::step(const DiscreteObserver<NS>& o, Eigen::Matrix<double, NS, 1>& x,
+                              const Eigen::Matrix<double, kInputs + 1, 1>& known,
+                              const Eigen::Matrix<double, kWheels + 1, 1>& y_prev,
+                              const Eigen::Matrix<double, kWheels + 1, 1>& y, int f_avg_index,
+                              double mass_kg) noexcept {
+  const Eigen::Matrix<double, NS, 1> next =
+      o.Phi * x + o.Gamma_u * known + o.Gamma_y0 * y_prev + o.Gamma_y1 * y;
+  // The new state is committed only when finite: finite inputs near the double range can
+  // still overflow the products (held, as for a non-finite sample).
+  const bool finite = next.allFinite() && std::isfinite(4.0 * next(f_avg_index) / mass_kg);
+  if (finite) x = next;
+  return finite;
 }
 
 EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels + 1, 1>& y,
@@ -81,20 +159,12 @@ EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels +
     publish(grade_accel);
     return EstimatorStatus::initialized;
   }
+  const bool irw = force_model_ == ForceModel::integrated_random_walk;
   if (ia_locked != ia_locked_) {
-    if (ia_locked) {  // drop ω_ia (index 1) and F_ia (index 6); carry the rest
-      for (int i = 0; i < 3; ++i) {
-        x_locked_(i) = x_open_(kLockedKeep[i]);
-        x_locked_(4 + i) = x_open_(5 + kLockedKeep[i]);
-      }
-      x_locked_(3) = x_open_(4);
-    } else {  // append ω_ia and F_ia at zero
-      x_open_.setZero();
-      for (int i = 0; i < 3; ++i) {
-        x_open_(kLockedKeep[i]) = x_locked_(i);
-        x_open_(5 + kLockedKeep[i]) = x_locked_(4 + i);
-      }
-      x_open_(4) = x_locked_(3);
+    if (irw) {
+      switch_irw(ia_locked);
+    } else {
+      switch_rw(ia_locked);
     }
     ia_locked_ = ia_locked;
     status = EstimatorStatus::switched;
@@ -102,20 +172,14 @@ EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels +
   Eigen::Matrix<double, kInputs + 1, 1> known;
   known.head<kInputs>() = u_applied;
   known(kInputs) = grade_accel;
-  // The new state is committed only when finite: finite inputs near the double range can
-  // still overflow the products (held, as for a non-finite sample).
   bool finite = true;
-  if (!ia_locked_) {
-    const Eigen::Matrix<double, kOpenNs, 1> x =
-        open_.Phi * x_open_ + open_.Gamma_u * known + open_.Gamma_y0 * y_prev_ + open_.Gamma_y1 * y;
-    finite = x.allFinite() && std::isfinite(4.0 * x(5) / mass_kg_);
-    if (finite) x_open_ = x;
+  if (!irw) {
+    finite = ia_locked_ ? step<kLockedNsRw>(locked_, x_locked_, known, y_prev_, y, 4, mass_kg_)
+                        : step<kOpenNsRw>(open_, x_open_, known, y_prev_, y, 5, mass_kg_);
   } else {
-    const Eigen::Matrix<double, kLockedNs, 1> x = locked_.Phi * x_locked_ +
-                                                  locked_.Gamma_u * known +
-                                                  locked_.Gamma_y0 * y_prev_ + locked_.Gamma_y1 * y;
-    finite = x.allFinite() && std::isfinite(4.0 * x(4) / mass_kg_);
-    if (finite) x_locked_ = x;
+    finite = ia_locked_
+                 ? step<kLockedNsIrw>(locked_irw_, xi_locked_, known, y_prev_, y, 4, mass_kg_)
+                 : step<kOpenNsIrw>(open_irw_, xi_open_, known, y_prev_, y, 5, mass_kg_);
   }
   if (!finite) {
     publish(grade_accel);  // the (finite) state before this sample, in its configuration
@@ -130,11 +194,20 @@ EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels +
 
 void TireForceEstimator::check_invariants() const noexcept {
 #if DIFFLOCK_INVARIANTS_ENABLED
-  DIFFLOCK_INVARIANT(x_open_.allFinite() && x_locked_.allFinite());
+  DIFFLOCK_INVARIANT(x_open_.allFinite() && x_locked_.allFinite() && xi_open_.allFinite() &&
+                     xi_locked_.allFinite());
   DIFFLOCK_INVARIANT(est_.omega.allFinite() && est_.force.allFinite() &&
-                     std::isfinite(est_.speed_mps) && std::isfinite(est_.accel_mps2));
-  DIFFLOCK_INVARIANT(ia_locked_ ? covariance_ok<kLockedNs>(P_locked_, kCovarianceSymmetryTolerance)
-                                : covariance_ok<kOpenNs>(P_open_, kCovarianceSymmetryTolerance));
+                     est_.force_rate_Nps.allFinite() && std::isfinite(est_.speed_mps) &&
+                     std::isfinite(est_.accel_mps2));
+  if (force_model_ == ForceModel::integrated_random_walk) {
+    DIFFLOCK_INVARIANT(
+        ia_locked_ ? covariance_ok<kLockedNsIrw>(P_locked_irw_, kCovarianceSymmetryTolerance)
+                   : covariance_ok<kOpenNsIrw>(P_open_irw_, kCovarianceSymmetryTolerance));
+  } else {
+    DIFFLOCK_INVARIANT(ia_locked_
+                           ? covariance_ok<kLockedNs>(P_locked_, kCovarianceSymmetryTolerance)
+                           : covariance_ok<kOpenNs>(P_open_, kCovarianceSymmetryTolerance));
+  }
 #endif
 }
 

@@ -40,6 +40,24 @@
 // otherwise; with invariants enabled (common/invariant.hpp) update() re-checks the P of
 // the active configuration and that the state stays finite, every tick.
 //
+// Force model option (issue 16; OFF by default, EstimatorTuning::force_model):
+//  - random_walk (the thesis): d/dt F̃ = w_F, above.
+//  - integrated_random_walk: every transformed force gets a rate state, d/dt F̃ = Ḟ̃ + w_F,
+//    d/dt Ḟ̃ = w_Ḟ (intensity q_force_rate, N²/s³). Why: the plant's tire force is the
+//    output of the contact patch's first-order relaxation (plant/tire.hpp), so it is a
+//    continuous signal with a rate; a random walk has no rate, so the filter meets a force
+//    ramp F = a t with the steady error a·√2/ω_n (≈ 95 ms · a for the iw channels of Table
+//    4.1: ω_n = (g² q_force / R)^¼ ≈ 15 rad/s with g = r/J_w, R = 2 r_wheel). With a rate
+//    state the ramp error is zero (one more integrator in the error loop), which is where
+//    the lag on gravel comes from. It nests the thesis model: q_force_rate → 0 gives the
+//    random-walk filter back. States: open 13 = [ω̃(4), v, F̃(4), Ḟ̃(4)], IA locked
+//    10 = [ω̃(3), v, F̃(3), Ḟ̃(3)]; the first 2n + 1 have the thesis layout, the warm switch
+//    drops/appends F_ia's rate with F_ia. The same CARE, gain and FOH discretization.
+//    Rejected: forces driven by a linear slip/relaxation model, dF/dt = C_x (r ω − v) −
+//    (v/σ) F: exact only below the force peak, while synchronization happens with a wheel
+//    spinning past it (there the model would predict forces µ F_z cannot give), and σ, v
+//    make it speed- and µ-scheduled.
+//
 // Run time: update() is noexcept and allocation-free (fixed-size storage). A non-finite
 // measurement or input skips the update and reports EstimatorStatus::held, and so does a
 // finite one beyond kEstimatorMaxMagnitude (e.g. a wheel speed of 1e308: accepted, it would
@@ -77,6 +95,12 @@ bool covariance_ok(const Eigen::Matrix<double, NS, NS>& P, double rel_tol) noexc
   return llt.info() == Eigen::Success;
 }
 
+/// The tire-force model of the estimator (see the header comment).
+enum class ForceModel : std::uint8_t {
+  random_walk,             ///< the thesis (3.22): d/dt F̃ = noise
+  integrated_random_walk,  ///< force and force-rate states: d/dt Ḟ̃ = noise
+};
+
 /// Noise intensities (Table 4.1): process Q_KF per state, measurement R_KF per sensor.
 /// Units: (rad/s)²/s, (m/s)²/s, N²/s for Q; (rad/s)², (m/s)² for R. The ia entries are
 /// unused when the IA is locked.
@@ -86,6 +110,15 @@ struct EstimatorTuning {
   std::array<double, 4> q_force{1e6, 1e8, 1e8, 1e8};  ///< avg, ia, iw_front, iw_rear
   std::array<double, 4> r_wheel{0.1, 0.1, 0.1, 0.1};  ///< wheels 1..4
   double r_speed = 1e-3;
+  /// Option (not the thesis): the force model; random_walk reproduces the thesis.
+  ForceModel force_model = ForceModel::random_walk;
+  /// Force-rate intensities (N²/s³) of integrated_random_walk, avg, ia, iw_front, iw_rear
+  /// (unused by random_walk). Defaults: the rate noise alone would give the force channel
+  /// the thesis filter's bandwidth, ω_n³ = ω_n(RW)³ with ω_n⁶ = g² q_rate / R for the triple
+  /// integrator ω̃ ← F̃ ← Ḟ̃, i.e. q_rate = q_force^{3/2} |g| / √R: avg g = 4r/(J_e N² + 4J_w),
+  /// R = r_wheel/4; ia g = r/J_w, R = r_wheel; iw g = r/J_w, R = 2 r_wheel (default truck,
+  /// Table 4.1). Not tuned on any run.
+  std::array<double, 4> q_force_rate{2.7e7, 3.2e10, 2.2e10, 2.2e10};
 };
 
 enum class EstimatorStatus : std::uint8_t {
@@ -99,7 +132,9 @@ enum class EstimatorStatus : std::uint8_t {
 struct TireForceEstimate {
   Eigen::Vector4d omega = Eigen::Vector4d::Zero();  ///< ω̃ [avg, ia, iw_front, iw_rear], rad/s
   Eigen::Vector4d force = Eigen::Vector4d::Zero();  ///< F̃ [avg, ia, iw_front, iw_rear], N
-  double speed_mps = 0.0;                           ///< v
+  /// d/dt F̃ (N/s): the rate states of integrated_random_walk, 0 with random_walk.
+  Eigen::Vector4d force_rate_Nps = Eigen::Vector4d::Zero();
+  double speed_mps = 0.0;   ///< v
   double accel_mps2 = 0.0;  ///< model acceleration 4 F_avg / m − g sin α (for (3.72))
   bool ia_locked = false;
 };
@@ -116,14 +151,32 @@ struct DiscreteObserver {
   Eigen::Matrix<double, NS, kMeas> Gamma_y1 = Eigen::Matrix<double, NS, kMeas>::Zero();  ///< on y_k
 };
 
+/// State counts: random walk 2n + 1, integrated random walk 3n + 1.
+inline constexpr int kOpenNsRw = 2 * kOpenStates + 1;       // 9
+inline constexpr int kLockedNsRw = 2 * kLockedStates + 1;   // 7
+inline constexpr int kOpenNsIrw = 3 * kOpenStates + 1;      // 13
+inline constexpr int kLockedNsIrw = 3 * kLockedStates + 1;  // 10
+
 /// What the run-time estimator is built from (control/calibration.hpp): the discrete
-/// observers and steady-state covariances of both configurations.
+/// observers and steady-state covariances of both configurations. Only the observers of
+/// `force_model` are meaningful (and serialized); the others stay zero. The random-walk
+/// ones keep their own fixed-size storage so the thesis update is the same computation
+/// as before the option existed (bit for bit).
 struct EstimatorCalibration {
+  ForceModel force_model = ForceModel::random_walk;
   Eigen::Matrix4d T = Eigen::Matrix4d::Zero();  ///< open transform, wheel -> transformed
-  DiscreteObserver<9> open{};
-  DiscreteObserver<7> locked{};
-  Eigen::Matrix<double, 9, 9> P_open = Eigen::Matrix<double, 9, 9>::Zero();
-  Eigen::Matrix<double, 7, 7> P_locked = Eigen::Matrix<double, 7, 7>::Zero();
+  DiscreteObserver<kOpenNsRw> open{};
+  DiscreteObserver<kLockedNsRw> locked{};
+  Eigen::Matrix<double, kOpenNsRw, kOpenNsRw> P_open =
+      Eigen::Matrix<double, kOpenNsRw, kOpenNsRw>::Zero();
+  Eigen::Matrix<double, kLockedNsRw, kLockedNsRw> P_locked =
+      Eigen::Matrix<double, kLockedNsRw, kLockedNsRw>::Zero();
+  DiscreteObserver<kOpenNsIrw> open_irw{};
+  DiscreteObserver<kLockedNsIrw> locked_irw{};
+  Eigen::Matrix<double, kOpenNsIrw, kOpenNsIrw> P_open_irw =
+      Eigen::Matrix<double, kOpenNsIrw, kOpenNsIrw>::Zero();
+  Eigen::Matrix<double, kLockedNsIrw, kLockedNsIrw> P_locked_irw =
+      Eigen::Matrix<double, kLockedNsIrw, kLockedNsIrw>::Zero();
 };
 
 /// Design-time data of one configuration, kept for tests and analysis.
@@ -138,8 +191,8 @@ struct EstimatorDesign {
 
 class TireForceEstimator {
  public:
-  static constexpr int kOpenNs = 2 * kOpenStates + 1;      // 9
-  static constexpr int kLockedNs = 2 * kLockedStates + 1;  // 7
+  static constexpr int kOpenNs = kOpenNsRw;      // 9 (random walk)
+  static constexpr int kLockedNs = kLockedNsRw;  // 7
 
   /// Builds both configurations. Throws std::invalid_argument / std::runtime_error on bad
   /// models, parameters or tuning, an unsolvable filter CARE, or an unstable observer.
@@ -162,16 +215,25 @@ class TireForceEstimator {
   void reset() noexcept { initialized_ = false; }
 
   const TireForceEstimate& estimate() const noexcept { return est_; }
+  ForceModel force_model() const noexcept { return force_model_; }
   bool initialized() const noexcept { return initialized_; }
   const EstimatorDesign& design(bool ia_locked) const noexcept {
     return ia_locked ? design_locked_ : design_open_;
   }
   /// Steady-state error covariances (fixed size; the ones the run-time invariant checks).
+  /// Random walk; zero when force_model() is integrated_random_walk.
   const Eigen::Matrix<double, kOpenNs, kOpenNs>& covariance_open() const noexcept {
     return P_open_;
   }
   const Eigen::Matrix<double, kLockedNs, kLockedNs>& covariance_locked() const noexcept {
     return P_locked_;
+  }
+  /// Integrated random walk; zero when force_model() is random_walk.
+  const Eigen::Matrix<double, kOpenNsIrw, kOpenNsIrw>& covariance_open_irw() const noexcept {
+    return P_open_irw_;
+  }
+  const Eigen::Matrix<double, kLockedNsIrw, kLockedNsIrw>& covariance_locked_irw() const noexcept {
+    return P_locked_irw_;
   }
 
  private:
@@ -181,15 +243,36 @@ class TireForceEstimator {
   /// Per-tick invariants (no-op unless enabled): finite state and estimate, P SPD.
   void check_invariants() const noexcept;
 
+  /// One observer step of the active model (same expression for every size).
+  template <int NS>
+  static bool step(const DiscreteObserver<NS>& o, Eigen::Matrix<double, NS, 1>& x,
+                   const Eigen::Matrix<double, kInputs + 1, 1>& known,
+                   const Eigen::Matrix<double, kWheels + 1, 1>& y_prev,
+                   const Eigen::Matrix<double, kWheels + 1, 1>& y, int f_avg_index,
+                   double mass_kg) noexcept;
+  void switch_rw(bool to_locked) noexcept;
+  void switch_irw(bool to_locked) noexcept;
+
+  ForceModel force_model_ = ForceModel::random_walk;
   double mass_kg_;
   double gravity_;
   Eigen::Matrix4d T_;  // full open transform (wheel → transformed)
   DiscreteObserver<kOpenNs> open_;
   DiscreteObserver<kLockedNs> locked_;
-  Eigen::Matrix<double, kOpenNs, kOpenNs> P_open_;
-  Eigen::Matrix<double, kLockedNs, kLockedNs> P_locked_;
+  Eigen::Matrix<double, kOpenNs, kOpenNs> P_open_ = Eigen::Matrix<double, kOpenNs, kOpenNs>::Zero();
+  Eigen::Matrix<double, kLockedNs, kLockedNs> P_locked_ =
+      Eigen::Matrix<double, kLockedNs, kLockedNs>::Zero();
   Eigen::Matrix<double, kOpenNs, 1> x_open_ = Eigen::Matrix<double, kOpenNs, 1>::Zero();
   Eigen::Matrix<double, kLockedNs, 1> x_locked_ = Eigen::Matrix<double, kLockedNs, 1>::Zero();
+  DiscreteObserver<kOpenNsIrw> open_irw_;
+  DiscreteObserver<kLockedNsIrw> locked_irw_;
+  Eigen::Matrix<double, kOpenNsIrw, kOpenNsIrw> P_open_irw_ =
+      Eigen::Matrix<double, kOpenNsIrw, kOpenNsIrw>::Zero();
+  Eigen::Matrix<double, kLockedNsIrw, kLockedNsIrw> P_locked_irw_ =
+      Eigen::Matrix<double, kLockedNsIrw, kLockedNsIrw>::Zero();
+  Eigen::Matrix<double, kOpenNsIrw, 1> xi_open_ = Eigen::Matrix<double, kOpenNsIrw, 1>::Zero();
+  Eigen::Matrix<double, kLockedNsIrw, 1> xi_locked_ =
+      Eigen::Matrix<double, kLockedNsIrw, 1>::Zero();
   Eigen::Matrix<double, kWheels + 1, 1> y_prev_ = Eigen::Matrix<double, kWheels + 1, 1>::Zero();
   bool ia_locked_ = false;
   bool initialized_ = false;

@@ -28,17 +28,27 @@ void check_tuning(const EstimatorTuning& t) {
     if (bad(r, true)) throw std::invalid_argument("estimator r_wheel must be finite and > 0");
   if (bad(t.q_speed, false)) throw std::invalid_argument("estimator q_speed must be >= 0");
   if (bad(t.r_speed, true)) throw std::invalid_argument("estimator r_speed must be > 0");
+  if (t.force_model == ForceModel::integrated_random_walk) {
+    // > 0: without rate noise the rate states' steady covariance is singular.
+    for (double q : t.q_force_rate)
+      if (bad(q, true))
+        throw std::invalid_argument("estimator q_force_rate must be finite and > 0");
+  } else if (t.force_model != ForceModel::random_walk) {
+    throw std::invalid_argument("estimator force_model: unknown value");
+  }
 }
 
 EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p,
                            const EstimatorTuning& t, double Ts_s) {
   validate_model(model);
   const int n = model.states();
-  const int ns = 2 * n + 1;
+  const bool irw = t.force_model == ForceModel::integrated_random_walk;
+  const int ns = (irw ? 3 : 2) * n + 1;
   EstimatorDesign d;
   d.A = Eigen::MatrixXd::Zero(ns, ns);
   d.A.block(0, n + 1, n, n) = model.G_t;
-  d.A(n, n + 1) = 4.0 / p.mass_kg;  // m dv/dt = 4 F_avg − m g sin α
+  if (irw) d.A.block(n + 1, 2 * n + 1, n, n).setIdentity();  // d/dt F̃ = Ḟ̃
+  d.A(n, n + 1) = 4.0 / p.mass_kg;                           // m dv/dt = 4 F_avg − m g sin α
   d.B = Eigen::MatrixXd::Zero(ns, kInputs + 1);
   d.B.block(0, 0, n, kInputs) = model.B_t;
   d.B(n, kInputs) = -1.0;  // the known input is g·sin α
@@ -51,6 +61,7 @@ EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p
     const int full = model.ia_locked ? kLockedKeep[i] : i;
     d.Qn(i, i) = t.q_omega[static_cast<std::size_t>(full)];
     d.Qn(n + 1 + i, n + 1 + i) = t.q_force[static_cast<std::size_t>(full)];
+    if (irw) d.Qn(2 * n + 1 + i, 2 * n + 1 + i) = t.q_force_rate[static_cast<std::size_t>(full)];
   }
   d.Qn(n, n) = t.q_speed;
   d.Rn = Eigen::MatrixXd::Zero(kWheels + 1, kWheels + 1);
@@ -132,12 +143,20 @@ TireForceEstimator::TireForceEstimator(const TransformedModel& open, const Trans
     throw std::invalid_argument("tire-force estimator: mass must be finite and > 0");
   }
   check_tuning(tuning);
+  force_model_ = tuning.force_model;
   design_open_ = design_one(open, params, tuning, Ts_s);
   design_locked_ = design_one(locked, params, tuning, Ts_s);
-  open_ = to_fixed<kOpenNs>(design_open_);
-  locked_ = to_fixed<kLockedNs>(design_locked_);
-  P_open_ = checked_covariance<kOpenNs>(design_open_, false);
-  P_locked_ = checked_covariance<kLockedNs>(design_locked_, true);
+  if (force_model_ == ForceModel::integrated_random_walk) {
+    open_irw_ = to_fixed<kOpenNsIrw>(design_open_);
+    locked_irw_ = to_fixed<kLockedNsIrw>(design_locked_);
+    P_open_irw_ = checked_covariance<kOpenNsIrw>(design_open_, false);
+    P_locked_irw_ = checked_covariance<kLockedNsIrw>(design_locked_, true);
+  } else {
+    open_ = to_fixed<kOpenNs>(design_open_);
+    locked_ = to_fixed<kLockedNs>(design_locked_);
+    P_open_ = checked_covariance<kOpenNs>(design_open_, false);
+    P_locked_ = checked_covariance<kLockedNs>(design_locked_, true);
+  }
   T_ = open.T;
 }
 
