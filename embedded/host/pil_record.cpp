@@ -259,6 +259,12 @@ std::string calibration_cpp(const dc::Calibration& c, const std::string& origin)
     write_observer(w, "estimator.locked", e.locked);
     w.matrix("estimator.P_locked", e.P_locked);
   }
+  if (e.brake_input == difflock::estimation::BrakeInput::actuator_model) {
+    w.choice("estimator.brake_input", "difflock::estimation::BrakeInput", e.brake_input);
+    w.integer("estimator.brake_delay_substeps", e.brake_delay_substeps);
+    w.number("estimator.brake_alpha", e.brake_alpha);
+    w.number("estimator.brake_max_change_Nm", e.brake_max_change_Nm);
+  }
   switch (c.controller) {
     case dc::ControllerKind::none:
       break;

@@ -10,3 +10,5 @@ difflock_add_test(NAME test_estimator_comparison SOURCES test_estimator_comparis
                   LIBS difflock::sim difflock::estimation)
 difflock_add_test(NAME test_estimator_calibration SOURCES test_estimator_calibration.cpp
                   LIBS difflock::sim difflock::calibration nlohmann_json::nlohmann_json)
+difflock_add_test(NAME test_brake_input SOURCES test_brake_input.cpp
+                  LIBS difflock::estimation difflock::plant difflock::test_support)

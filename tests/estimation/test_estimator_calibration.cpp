@@ -1,8 +1,8 @@
 // The integrated-random-walk option through the calibration (control/calibration_json.cpp,
 // version 2): a thesis calibration has no "force_model" key (unchanged file), the option's
 // has it and 13/10-state observers; both round-trip bit for bit; the validation names the
-// estimator keys of bad data; and an ECU built from the JSON read back runs the simulator's
-// closed loop byte for byte.
+// estimator keys of bad data (the brake_input option's too); and an ECU built from the JSON read
+// back runs the simulator's closed loop byte for byte.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -22,11 +22,12 @@ namespace ds = difflock::sim;
 
 namespace {
 
-ds::PreparedScenario prepared(const std::string& scenario, const std::string& controller,
-                              bool irw) {
+ds::PreparedScenario prepared(const std::string& scenario, const std::string& controller, bool irw,
+                              bool actuator_model = false) {
   difflock::ConfigDocument doc = ds::load_scenario(scenario);
   difflock::apply_override(doc, "sim.controller=\"" + controller + "\"");
   if (irw) difflock::apply_override(doc, "estimator.force_model=\"integrated_random_walk\"");
+  if (actuator_model) difflock::apply_override(doc, "estimator.brake_input=\"actuator_model\"");
   return ds::prepare(doc);
 }
 
@@ -75,7 +76,12 @@ TEST(EstimatorCalibration, ForceModelKeyOnlyWithTheOption) {
   EXPECT_EQ(jirw["estimator"]["force_model"], "integrated_random_walk");
   EXPECT_EQ(jirw["estimator"]["open"]["Phi"].size(), 13U);
   EXPECT_EQ(jirw["estimator"]["locked"]["P"].size(), 10U);
-  for (const dc::Calibration* c : {&rw, &irw}) {
+  EXPECT_FALSE(jirw["estimator"].contains("brake_input"));
+  const dc::Calibration act = calibration_of(prepared("split-mu", "smc", true, true));
+  const auto jact = nlohmann::ordered_json::parse(dc::calibration_to_json(act));
+  EXPECT_EQ(jact["estimator"]["brake_input"], "actuator_model");
+  EXPECT_EQ(jact["estimator"]["brake_delay_substeps"], 10);  // the truck's 10 ms at Ts/10
+  for (const dc::Calibration* c : {&rw, &irw, &act}) {
     const std::string text = dc::calibration_to_json(*c);
     const dc::Calibration back = dc::calibration_from_json(text, "cal.json");
     EXPECT_EQ(dc::calibration_to_json(back), text);  // shortest round-trip form: same bits
@@ -98,6 +104,15 @@ TEST(EstimatorCalibration, ValidationNamesTheEstimatorKeys) {
             std::string::npos)
       << error_of(j.dump());
   j = good;
+  j["estimator"]["brake_input"] = "actuator_model";  // without its three numbers
+  EXPECT_NE(error_of(j.dump()).find("key 'estimator.brake_delay_substeps': missing"),
+            std::string::npos)
+      << error_of(j.dump());
+  j["estimator"]["brake_delay_substeps"] = 161;
+  EXPECT_NE(error_of(j.dump()).find("key 'estimator.brake_delay_substeps': expected an integer"),
+            std::string::npos)
+      << error_of(j.dump());
+  j = good;
   j["estimator"]["open"]["P"][12][12] = -1.0;
   EXPECT_NE(error_of(j.dump()).find("key 'estimator.open.P': not symmetric positive definite"),
             std::string::npos)
@@ -115,7 +130,7 @@ TEST(EstimatorCalibration, ValidationNamesTheEstimatorKeys) {
 TEST(EstimatorCalibration, EcuFromJsonRunsTheSameClosedLoop) {
   for (const char* controller : {"smc", "mpc_act"}) {
     SCOPED_TRACE(controller);
-    const ds::PreparedScenario prep = prepared("gravel", controller, true);
+    const ds::PreparedScenario prep = prepared("gravel", controller, true, true);
     const dc::Calibration back =
         dc::calibration_from_json(dc::calibration_to_json(calibration_of(prep)), "cal.json");
     const ds::PreparedScenario from_json =

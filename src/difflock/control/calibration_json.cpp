@@ -75,6 +75,9 @@ const Choice<LqrFeedforward> kFeedforwards[] = {{"pinv_saturate", LqrFeedforward
 const Choice<estimation::ForceModel> kForceModels[] = {
     {"random_walk", estimation::ForceModel::random_walk},
     {"integrated_random_walk", estimation::ForceModel::integrated_random_walk}};
+const Choice<estimation::BrakeInput> kBrakeInputs[] = {
+    {"request", estimation::BrakeInput::request},
+    {"actuator_model", estimation::BrakeInput::actuator_model}};
 const Choice<RefSidePolicy> kPolicies[] = {{"keep_sign", RefSidePolicy::keep_sign},
                                            {"yaw_cancel", RefSidePolicy::yaw_cancel}};
 
@@ -374,6 +377,15 @@ void visit_estimator(V& v, estimation::EstimatorCalibration& e) {
   } else {
     v.object("open", [&](V& w) { visit_observer(w, e.open, e.P_open); });
     v.object("locked", [&](V& w) { visit_observer(w, e.locked, e.P_locked); });
+  }
+  // The brake input option likewise: absent for the thesis's requests.
+  v.optional_choice("brake_input", e.brake_input, kBrakeInputs);
+  if (e.brake_input == estimation::BrakeInput::actuator_model) {
+    v.integer("brake_delay_substeps", e.brake_delay_substeps, 0,
+              estimation::kBrakeSubsteps * estimation::kBrakeMaxDelayTicks);
+    v.number("brake_alpha", e.brake_alpha, above(0.0, 1.0, "1 - exp(-h/lag) of a lag > 0"));
+    v.number("brake_max_change_Nm", e.brake_max_change_Nm,
+             closed(0.0, kTorque, "a brake torque per sub-step (0: no rate limit)"));
   }
 }
 

@@ -19,7 +19,10 @@
 //                  "locked": the same with 7 states} (tire_force_kf.hpp); with the option
 //                 estimator.force_model = integrated_random_walk it starts with
 //                 "force_model": "integrated_random_walk" and has 13 and 10 states (the key
-//                 is absent for the thesis's random walk, so those files are unchanged),
+//                 is absent for the thesis's random walk, so those files are unchanged);
+//                 with estimator.brake_input = actuator_model it ends with "brake_input":
+//                 "actuator_model", brake_delay_substeps, brake_alpha, brake_max_change_Nm
+//                 (absent for the thesis's requests),
 //   and the section of the controller only:
 //   "lqr": {feedforward, integral_clamp, integral_limit_rads,
 //           "open"/"locked": {K_fb, K_i, K_ff, ff_S, ff_Bs, ff_G, ff_H}},

@@ -27,9 +27,13 @@ Calibration calibrate(const EcuDesign& design) {
   c.vehicle.brake_capacity_Nm = design.vehicle.brake_capacity_Nm;
   // Each part is designed (and validated) by its design-time constructor, in the order the
   // ECU always built them, and its run-time data taken over as they are.
-  c.estimator =
-      estimation::TireForceEstimator(open, locked, design.vehicle, design.estimator, design.Ts_s)
-          .calibration();
+  // The estimator's brake_input = actuator_model uses the ECU's nominal brake actuator.
+  estimation::EstimatorTuning estimator = design.estimator;
+  estimator.brake_dead_time_s = design.config.actuators.brake_dead_time_s;
+  estimator.brake_lag_s = design.config.actuators.brake_lag_s;
+  estimator.brake_rate_limit_Nm_per_s = design.config.actuators.brake_rate_limit_Nm_per_s;
+  c.estimator = estimation::TireForceEstimator(open, locked, design.vehicle, estimator, design.Ts_s)
+                    .calibration();
   c.supervisor = Supervisor(design.config.supervisor, design.vehicle.wheel_radius_m).config();
   const std::unique_ptr<SyncController> controller =
       make_controller(design.config, open, locked, design.Ts_s);

@@ -44,6 +44,14 @@ EstimatorTuning from_config(const ConfigTable& tbl) {
   // early; only integrated_random_walk uses it.
   const NumberRule rate = NumberRule::closed(1.0, 1e16, "a force-rate noise intensity, N^2/s^3");
   t.q_force_rate = to_arr(tbl.numbers("q_force_rate", to_vec(t.q_force_rate), 4, rate));
+  // Option (issue 16): the brake torques the estimator takes as applied; "request" is the
+  // thesis. The actuator itself is the ECU's nominal one (not keys of this table).
+  const std::string brakes = tbl.string(
+      "brake_input", brake_input_name(t.brake_input),
+      {brake_input_name(BrakeInput::request), brake_input_name(BrakeInput::actuator_model)});
+  t.brake_input = brakes == brake_input_name(BrakeInput::actuator_model)
+                      ? BrakeInput::actuator_model
+                      : BrakeInput::request;
   tbl.finish();
   return t;
 }
@@ -62,6 +70,11 @@ void to_config(const EstimatorTuning& t, toml::table& tbl) {
   tbl.insert_or_assign("r_speed", t.r_speed);
   tbl.insert_or_assign("force_model", force_model_name(t.force_model));
   tbl.insert_or_assign("q_force_rate", arr(t.q_force_rate));
+  tbl.insert_or_assign("brake_input", brake_input_name(t.brake_input));
+}
+
+std::string brake_input_name(BrakeInput b) {
+  return b == BrakeInput::actuator_model ? "actuator_model" : "request";
 }
 
 std::string force_model_name(ForceModel m) {

@@ -3,6 +3,7 @@
 #include "difflock/estimation/tire_force_kf.hpp"
 
 #include <cmath>
+#include <tuple>
 
 #include "difflock/common/invariant.hpp"
 
@@ -18,10 +19,16 @@ TireForceEstimator::TireForceEstimator(const EstimatorCalibration& c, double mas
       locked_(c.locked),
       P_open_(c.P_open),
       P_locked_(c.P_locked),
+      brake_input_(c.brake_input),
+      brake_delay_substeps_(c.brake_delay_substeps),
+      brake_alpha_(c.brake_alpha),
+      brake_max_change_Nm_(c.brake_max_change_Nm),
       open_irw_(c.open_irw),
       locked_irw_(c.locked_irw),
       P_open_irw_(c.P_open_irw),
-      P_locked_irw_(c.P_locked_irw) {}
+      P_locked_irw_(c.P_locked_irw) {
+  clear_brake_model();
+}
 
 EstimatorCalibration TireForceEstimator::calibration() const noexcept {
   EstimatorCalibration c;
@@ -35,7 +42,39 @@ EstimatorCalibration TireForceEstimator::calibration() const noexcept {
   c.locked_irw = locked_irw_;
   c.P_open_irw = P_open_irw_;
   c.P_locked_irw = P_locked_irw_;
+  c.brake_input = brake_input_;
+  c.brake_delay_substeps = brake_delay_substeps_;
+  c.brake_alpha = brake_alpha_;
+  c.brake_max_change_Nm = brake_max_change_Nm_;
   return c;
+}
+
+void TireForceEstimator::clear_brake_model() noexcept {
+  for (Eigen::Vector4d& r : brake_ring_)
+    r.setZero();
+  brake_head_ = 0;
+  brake_out_.setZero();
+  brake_used_.setZero();
+}
+
+Eigen::Vector4d TireForceEstimator::brake_model_step(const Eigen::Vector4d& request) noexcept {
+  constexpr int kRing = static_cast<int>(std::tuple_size_v<decltype(brake_ring_)>);
+  brake_head_ = brake_head_ + 1 == kRing ? 0 : brake_head_ + 1;
+  brake_ring_[static_cast<std::size_t>(brake_head_)] = request;
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  const int D = brake_delay_substeps_;
+  for (int j = 0; j < kBrakeSubsteps; ++j) {
+    // Sub-step j of this period reads the request D sub-steps earlier: `back` periods ago.
+    const int back = j >= D ? 0 : (D - j + kBrakeSubsteps - 1) / kBrakeSubsteps;
+    const int slot = (brake_head_ - back + kRing) % kRing;
+    Eigen::Vector4d change =
+        brake_alpha_ * (brake_ring_[static_cast<std::size_t>(slot)] - brake_out_);
+    if (brake_max_change_Nm_ > 0.0)
+      change = change.cwiseMax(-brake_max_change_Nm_).cwiseMin(brake_max_change_Nm_);
+    brake_out_ += change;
+    sum += brake_out_;
+  }
+  return sum / static_cast<double>(kBrakeSubsteps);
 }
 
 void TireForceEstimator::initialize(const Eigen::Matrix<double, kWheels + 1, 1>& y,
@@ -147,9 +186,20 @@ EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels +
                                            const Eigen::Matrix<double, kInputs, 1>& u_applied,
                                            double grade_rad, bool ia_locked) noexcept {
   // (NaN fails every comparison, so this also holds non-finite samples.)
-  const bool plausible = (y.array().abs() <= kEstimatorMaxMagnitude).all() &&
-                         (u_applied.array().abs() <= kEstimatorMaxMagnitude).all() &&
-                         std::isfinite(grade_rad);
+  const bool u_plausible = (u_applied.array().abs() <= kEstimatorMaxMagnitude).all();
+  if (!u_plausible) return EstimatorStatus::held;
+  // The brake model runs on every plausible request, also when the sample is held, so it
+  // stays in time with the actuator; it starts from rest with the estimator.
+  Eigen::Matrix<double, kInputs, 1> u = u_applied;
+  if (brake_input_ == BrakeInput::actuator_model) {
+    if (!initialized_) clear_brake_model();
+    brake_used_ = brake_model_step(u_applied.tail<kWheels>());
+    u.tail<kWheels>() = brake_used_;
+  } else {
+    brake_used_ = u_applied.tail<kWheels>();
+  }
+  const bool plausible =
+      (y.array().abs() <= kEstimatorMaxMagnitude).all() && std::isfinite(grade_rad);
   if (!plausible) return EstimatorStatus::held;
   const double grade_accel = gravity_ * std::sin(grade_rad);
   EstimatorStatus status = EstimatorStatus::ok;
@@ -170,7 +220,7 @@ EstimatorStatus TireForceEstimator::update(const Eigen::Matrix<double, kWheels +
     status = EstimatorStatus::switched;
   }
   Eigen::Matrix<double, kInputs + 1, 1> known;
-  known.head<kInputs>() = u_applied;
+  known.head<kInputs>() = u;
   known(kInputs) = grade_accel;
   bool finite = true;
   if (!irw) {

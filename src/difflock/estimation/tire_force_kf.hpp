@@ -58,6 +58,17 @@
 //    spinning past it (there the model would predict forces µ F_z cannot give), and σ, v
 //    make it speed- and µ-scheduled.
 //
+// Brake input option (issue 16; OFF by default, EstimatorTuning::brake_input):
+//  - request (the thesis): the known brake torques are the ECU's requests of the last tick,
+//    taken as applied at once.
+//  - actuator_model: the requests pass through the ECU's nominal brake actuator (dead time,
+//    first-order lag, rate limit: the [actuators] response mpc_act and the actuator monitor
+//    also use) simulated at Ts/kBrakeSubsteps, and the estimator takes the model's mean
+//    torque over the period. Why: a request the brake has not delivered yet acts on the
+//    wheel like a tire force of (request − delivered)/r that the estimator has to explain;
+//    a slow filter smooths it, a faster one (integrated_random_walk) follows it, and a
+//    controller compensating the estimate closes a loop through the actuator lag.
+//
 // Run time: update() is noexcept and allocation-free (fixed-size storage). A non-finite
 // measurement or input skips the update and reports EstimatorStatus::held, and so does a
 // finite one beyond kEstimatorMaxMagnitude (e.g. a wheel speed of 1e308: accepted, it would
@@ -101,6 +112,17 @@ enum class ForceModel : std::uint8_t {
   integrated_random_walk,  ///< force and force-rate states: d/dt Ḟ̃ = noise
 };
 
+/// What the estimator takes as the applied brake torques (see the header comment).
+enum class BrakeInput : std::uint8_t {
+  request,         ///< the thesis: the last requests, applied at once
+  actuator_model,  ///< the requests through the nominal brake actuator
+};
+
+/// Sub-steps per ECU period of the nominal brake actuator model; dead times are rounded to
+/// Ts/kBrakeSubsteps. Most dead time: 16 ECU periods (the actuator monitor's limit).
+inline constexpr int kBrakeSubsteps = 10;
+inline constexpr int kBrakeMaxDelayTicks = 16;
+
 /// Noise intensities (Table 4.1): process Q_KF per state, measurement R_KF per sensor.
 /// Units: (rad/s)²/s, (m/s)²/s, N²/s for Q; (rad/s)², (m/s)² for R. The ia entries are
 /// unused when the IA is locked.
@@ -119,6 +141,14 @@ struct EstimatorTuning {
   /// R = r_wheel/4; ia g = r/J_w, R = r_wheel; iw g = r/J_w, R = 2 r_wheel (default truck,
   /// Table 4.1). Not tuned on any run.
   std::array<double, 4> q_force_rate{2.7e7, 3.2e10, 2.2e10, 2.2e10};
+  /// Option (not the thesis): the brake input; request reproduces the thesis.
+  BrakeInput brake_input = BrakeInput::request;
+  /// The nominal brake actuator of actuator_model (not [estimator] keys: the ECU design
+  /// copies ControlConfig::actuators, the truck's response in the simulator). Dead time in
+  /// [0, kBrakeMaxDelayTicks·Ts], lag > 0 s, rate limit ≥ 0 N m/s (0: none).
+  double brake_dead_time_s = 0.010;
+  double brake_lag_s = 0.030;
+  double brake_rate_limit_Nm_per_s = 200000.0;
 };
 
 enum class EstimatorStatus : std::uint8_t {
@@ -177,6 +207,13 @@ struct EstimatorCalibration {
       Eigen::Matrix<double, kOpenNsIrw, kOpenNsIrw>::Zero();
   Eigen::Matrix<double, kLockedNsIrw, kLockedNsIrw> P_locked_irw =
       Eigen::Matrix<double, kLockedNsIrw, kLockedNsIrw>::Zero();
+  /// actuator_model only (serialized only then): dead time in sub-steps of Ts/kBrakeSubsteps
+  /// (0..kBrakeSubsteps·kBrakeMaxDelayTicks), lag factor 1 − exp(−Ts/(kBrakeSubsteps·lag))
+  /// in (0, 1], largest change per sub-step (N m, 0: none).
+  BrakeInput brake_input = BrakeInput::request;
+  int brake_delay_substeps = 0;
+  double brake_alpha = 1.0;
+  double brake_max_change_Nm = 0.0;
 };
 
 /// Design-time data of one configuration, kept for tests and analysis.
@@ -216,6 +253,8 @@ class TireForceEstimator {
 
   const TireForceEstimate& estimate() const noexcept { return est_; }
   ForceModel force_model() const noexcept { return force_model_; }
+  /// The brake torques (N m, wheels 1..4) the last update took as applied.
+  const Eigen::Vector4d& brake_input_Nm() const noexcept { return brake_used_; }
   bool initialized() const noexcept { return initialized_; }
   const EstimatorDesign& design(bool ia_locked) const noexcept {
     return ia_locked ? design_locked_ : design_open_;
@@ -250,6 +289,10 @@ class TireForceEstimator {
                    const Eigen::Matrix<double, kWheels + 1, 1>& y_prev,
                    const Eigen::Matrix<double, kWheels + 1, 1>& y, int f_avg_index,
                    double mass_kg) noexcept;
+  /// actuator_model: pushes this tick's requests and returns the model's mean torque over
+  /// the period (allocation-free, fixed ring of requests).
+  Eigen::Vector4d brake_model_step(const Eigen::Vector4d& request) noexcept;
+  void clear_brake_model() noexcept;
   void switch_rw(bool to_locked) noexcept;
   void switch_irw(bool to_locked) noexcept;
 
@@ -264,6 +307,14 @@ class TireForceEstimator {
       Eigen::Matrix<double, kLockedNs, kLockedNs>::Zero();
   Eigen::Matrix<double, kOpenNs, 1> x_open_ = Eigen::Matrix<double, kOpenNs, 1>::Zero();
   Eigen::Matrix<double, kLockedNs, 1> x_locked_ = Eigen::Matrix<double, kLockedNs, 1>::Zero();
+  BrakeInput brake_input_ = BrakeInput::request;
+  int brake_delay_substeps_ = 0;
+  double brake_alpha_ = 1.0;
+  double brake_max_change_Nm_ = 0.0;
+  std::array<Eigen::Vector4d, kBrakeMaxDelayTicks + 2> brake_ring_{};  // requests per tick
+  int brake_head_ = 0;                                                 // slot of the newest request
+  Eigen::Vector4d brake_out_ = Eigen::Vector4d::Zero();                // model output now
+  Eigen::Vector4d brake_used_ = Eigen::Vector4d::Zero();
   DiscreteObserver<kOpenNsIrw> open_irw_;
   DiscreteObserver<kLockedNsIrw> locked_irw_;
   Eigen::Matrix<double, kOpenNsIrw, kOpenNsIrw> P_open_irw_ =

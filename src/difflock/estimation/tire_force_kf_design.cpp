@@ -36,6 +36,22 @@ void check_tuning(const EstimatorTuning& t) {
   } else if (t.force_model != ForceModel::random_walk) {
     throw std::invalid_argument("estimator force_model: unknown value");
   }
+  if (t.brake_input != BrakeInput::request && t.brake_input != BrakeInput::actuator_model)
+    throw std::invalid_argument("estimator brake_input: unknown value");
+}
+
+// The nominal brake actuator of BrakeInput::actuator_model at Ts/kBrakeSubsteps.
+void check_brake_actuator(const EstimatorTuning& t, double Ts_s) {
+  if (!(std::isfinite(t.brake_dead_time_s) && t.brake_dead_time_s >= 0.0 &&
+        t.brake_dead_time_s <= kBrakeMaxDelayTicks * Ts_s + 1e-12))
+    throw std::invalid_argument(
+        "estimator brake_input = actuator_model: brake dead time must lie in "
+        "[0, 16 Ts]");
+  if (!(std::isfinite(t.brake_lag_s) && t.brake_lag_s > 0.0))
+    throw std::invalid_argument("estimator brake_input = actuator_model: brake lag must be > 0");
+  if (!(std::isfinite(t.brake_rate_limit_Nm_per_s) && t.brake_rate_limit_Nm_per_s >= 0.0))
+    throw std::invalid_argument(
+        "estimator brake_input = actuator_model: brake rate limit must be >= 0");
 }
 
 EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p,
@@ -144,6 +160,15 @@ TireForceEstimator::TireForceEstimator(const TransformedModel& open, const Trans
   }
   check_tuning(tuning);
   force_model_ = tuning.force_model;
+  brake_input_ = tuning.brake_input;
+  if (brake_input_ == BrakeInput::actuator_model) {
+    check_brake_actuator(tuning, Ts_s);
+    const double sub_s = Ts_s / kBrakeSubsteps;
+    brake_delay_substeps_ = static_cast<int>(std::lround(tuning.brake_dead_time_s / sub_s));
+    brake_alpha_ = -std::expm1(-sub_s / tuning.brake_lag_s);  // 1 − e^{−h/lag}, exact ZOH
+    brake_max_change_Nm_ = tuning.brake_rate_limit_Nm_per_s * sub_s;
+  }
+  clear_brake_model();
   design_open_ = design_one(open, params, tuning, Ts_s);
   design_locked_ = design_one(locked, params, tuning, Ts_s);
   if (force_model_ == ForceModel::integrated_random_walk) {
