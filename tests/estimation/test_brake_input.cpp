@@ -4,7 +4,8 @@
 //    mean over each ECU period is the torque the estimator takes as applied (to rounding:
 //    the two write 1 − e^{−h/lag} differently);
 //  - request (the thesis) takes the requests as they are;
-//  - a dead time beyond 16 ECU periods or a non-positive lag is refused at design time;
+//  - a dead time beyond 16 ECU periods or a negative lag is refused at design time (a lag of
+//    0, which truck.brake_lag_s allows, follows at once as the plant's actuator does);
 //  - run time allocation-free with the model, reset starts it from rest;
 //  - the config key's choices are named.
 #include <gtest/gtest.h>
@@ -57,7 +58,7 @@ TEST(BrakeInput, ActuatorModelMatchesThePlantActuator) {
       (Eigen::Matrix<double, 5, 1>() << 22, 22, 22, 22, 11).finished();
   for (const auto& [dead, lag, rate] :
        {std::tuple{0.010, 0.030, 2e5}, std::tuple{0.030, 0.060, 2e5}, std::tuple{0.0, 0.15, 0.0},
-        std::tuple{0.047, 0.01, 5e4}}) {
+        std::tuple{0.047, 0.01, 5e4}, std::tuple{0.02, 0.0, 2e5}}) {
     TireForceEstimator kf(f.open, f.locked, f.p, actuator_tuning(dead, lag, rate), kTs);
     const double h = kTs / kBrakeSubsteps;
     std::vector<difflock::plant::DelayLagActuator> plant(
@@ -91,7 +92,7 @@ TEST(BrakeInput, RequestIsTheThesisAndBadActuatorsAreRefused) {
   EXPECT_EQ(kf.brake_input_Nm(), request_at(3));
   EXPECT_THROW(TireForceEstimator(f.open, f.locked, f.p, actuator_tuning(0.17, 0.03, 0.0), kTs),
                std::invalid_argument);  // > 16 Ts
-  EXPECT_THROW(TireForceEstimator(f.open, f.locked, f.p, actuator_tuning(0.01, 0.0, 0.0), kTs),
+  EXPECT_THROW(TireForceEstimator(f.open, f.locked, f.p, actuator_tuning(0.01, -0.01, 0.0), kTs),
                std::invalid_argument);
   EXPECT_THROW(TireForceEstimator(f.open, f.locked, f.p, actuator_tuning(0.01, 0.03, -1.0), kTs),
                std::invalid_argument);

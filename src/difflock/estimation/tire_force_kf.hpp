@@ -145,7 +145,7 @@ struct EstimatorTuning {
   BrakeInput brake_input = BrakeInput::request;
   /// The nominal brake actuator of actuator_model (not [estimator] keys: the ECU design
   /// copies ControlConfig::actuators, the truck's response in the simulator). Dead time in
-  /// [0, kBrakeMaxDelayTicks·Ts], lag > 0 s, rate limit ≥ 0 N m/s (0: none).
+  /// [0, kBrakeMaxDelayTicks·Ts], lag ≥ 0 s (0: none), rate limit ≥ 0 N m/s (0: none).
   double brake_dead_time_s = 0.010;
   double brake_lag_s = 0.030;
   double brake_rate_limit_Nm_per_s = 200000.0;

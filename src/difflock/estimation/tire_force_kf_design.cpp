@@ -47,8 +47,8 @@ void check_brake_actuator(const EstimatorTuning& t, double Ts_s) {
     throw std::invalid_argument(
         "estimator brake_input = actuator_model: brake dead time must lie in "
         "[0, 16 Ts]");
-  if (!(std::isfinite(t.brake_lag_s) && t.brake_lag_s > 0.0))
-    throw std::invalid_argument("estimator brake_input = actuator_model: brake lag must be > 0");
+  if (!(std::isfinite(t.brake_lag_s) && t.brake_lag_s >= 0.0))
+    throw std::invalid_argument("estimator brake_input = actuator_model: brake lag must be >= 0");
   if (!(std::isfinite(t.brake_rate_limit_Nm_per_s) && t.brake_rate_limit_Nm_per_s >= 0.0))
     throw std::invalid_argument(
         "estimator brake_input = actuator_model: brake rate limit must be >= 0");
@@ -165,7 +165,9 @@ TireForceEstimator::TireForceEstimator(const TransformedModel& open, const Trans
     check_brake_actuator(tuning, Ts_s);
     const double sub_s = Ts_s / kBrakeSubsteps;
     brake_delay_substeps_ = static_cast<int>(std::lround(tuning.brake_dead_time_s / sub_s));
-    brake_alpha_ = -std::expm1(-sub_s / tuning.brake_lag_s);  // 1 − e^{−h/lag}, exact ZOH
+    // 1 − e^{−h/lag}, exact for the held request; a lag of 0 (truck.brake_lag_s allows it,
+    // as does the plant's actuator) follows at once.
+    brake_alpha_ = tuning.brake_lag_s > 0.0 ? -std::expm1(-sub_s / tuning.brake_lag_s) : 1.0;
     brake_max_change_Nm_ = tuning.brake_rate_limit_Nm_per_s * sub_s;
   }
   clear_brake_model();
