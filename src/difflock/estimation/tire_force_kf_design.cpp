@@ -28,17 +28,43 @@ void check_tuning(const EstimatorTuning& t) {
     if (bad(r, true)) throw std::invalid_argument("estimator r_wheel must be finite and > 0");
   if (bad(t.q_speed, false)) throw std::invalid_argument("estimator q_speed must be >= 0");
   if (bad(t.r_speed, true)) throw std::invalid_argument("estimator r_speed must be > 0");
+  if (t.force_model == ForceModel::integrated_random_walk) {
+    // > 0: without rate noise the rate states' steady covariance is singular.
+    for (double q : t.q_force_rate)
+      if (bad(q, true))
+        throw std::invalid_argument("estimator q_force_rate must be finite and > 0");
+  } else if (t.force_model != ForceModel::random_walk) {
+    throw std::invalid_argument("estimator force_model: unknown value");
+  }
+  if (t.brake_input != BrakeInput::request && t.brake_input != BrakeInput::actuator_model)
+    throw std::invalid_argument("estimator brake_input: unknown value");
+}
+
+// The nominal brake actuator of BrakeInput::actuator_model at Ts/kBrakeSubsteps.
+void check_brake_actuator(const EstimatorTuning& t, double Ts_s) {
+  if (!(std::isfinite(t.brake_dead_time_s) && t.brake_dead_time_s >= 0.0 &&
+        t.brake_dead_time_s <= kBrakeMaxDelayTicks * Ts_s + 1e-12))
+    throw std::invalid_argument(
+        "estimator brake_input = actuator_model: brake dead time must lie in "
+        "[0, 16 Ts]");
+  if (!(std::isfinite(t.brake_lag_s) && t.brake_lag_s >= 0.0))
+    throw std::invalid_argument("estimator brake_input = actuator_model: brake lag must be >= 0");
+  if (!(std::isfinite(t.brake_rate_limit_Nm_per_s) && t.brake_rate_limit_Nm_per_s >= 0.0))
+    throw std::invalid_argument(
+        "estimator brake_input = actuator_model: brake rate limit must be >= 0");
 }
 
 EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p,
                            const EstimatorTuning& t, double Ts_s) {
   validate_model(model);
   const int n = model.states();
-  const int ns = 2 * n + 1;
+  const bool irw = t.force_model == ForceModel::integrated_random_walk;
+  const int ns = (irw ? 3 : 2) * n + 1;
   EstimatorDesign d;
   d.A = Eigen::MatrixXd::Zero(ns, ns);
   d.A.block(0, n + 1, n, n) = model.G_t;
-  d.A(n, n + 1) = 4.0 / p.mass_kg;  // m dv/dt = 4 F_avg − m g sin α
+  if (irw) d.A.block(n + 1, 2 * n + 1, n, n).setIdentity();  // d/dt F̃ = Ḟ̃
+  d.A(n, n + 1) = 4.0 / p.mass_kg;                           // m dv/dt = 4 F_avg − m g sin α
   d.B = Eigen::MatrixXd::Zero(ns, kInputs + 1);
   d.B.block(0, 0, n, kInputs) = model.B_t;
   d.B(n, kInputs) = -1.0;  // the known input is g·sin α
@@ -51,6 +77,7 @@ EstimatorDesign design_one(const TransformedModel& model, const VehicleParams& p
     const int full = model.ia_locked ? kLockedKeep[i] : i;
     d.Qn(i, i) = t.q_omega[static_cast<std::size_t>(full)];
     d.Qn(n + 1 + i, n + 1 + i) = t.q_force[static_cast<std::size_t>(full)];
+    if (irw) d.Qn(2 * n + 1 + i, 2 * n + 1 + i) = t.q_force_rate[static_cast<std::size_t>(full)];
   }
   d.Qn(n, n) = t.q_speed;
   d.Rn = Eigen::MatrixXd::Zero(kWheels + 1, kWheels + 1);
@@ -132,12 +159,31 @@ TireForceEstimator::TireForceEstimator(const TransformedModel& open, const Trans
     throw std::invalid_argument("tire-force estimator: mass must be finite and > 0");
   }
   check_tuning(tuning);
+  force_model_ = tuning.force_model;
+  brake_input_ = tuning.brake_input;
+  if (brake_input_ == BrakeInput::actuator_model) {
+    check_brake_actuator(tuning, Ts_s);
+    const double sub_s = Ts_s / kBrakeSubsteps;
+    brake_delay_substeps_ = static_cast<int>(std::lround(tuning.brake_dead_time_s / sub_s));
+    // 1 − e^{−h/lag}, exact for the held request; a lag of 0 (truck.brake_lag_s allows it,
+    // as does the plant's actuator) follows at once.
+    brake_alpha_ = tuning.brake_lag_s > 0.0 ? -std::expm1(-sub_s / tuning.brake_lag_s) : 1.0;
+    brake_max_change_Nm_ = tuning.brake_rate_limit_Nm_per_s * sub_s;
+  }
+  clear_brake_model();
   design_open_ = design_one(open, params, tuning, Ts_s);
   design_locked_ = design_one(locked, params, tuning, Ts_s);
-  open_ = to_fixed<kOpenNs>(design_open_);
-  locked_ = to_fixed<kLockedNs>(design_locked_);
-  P_open_ = checked_covariance<kOpenNs>(design_open_, false);
-  P_locked_ = checked_covariance<kLockedNs>(design_locked_, true);
+  if (force_model_ == ForceModel::integrated_random_walk) {
+    open_irw_ = to_fixed<kOpenNsIrw>(design_open_);
+    locked_irw_ = to_fixed<kLockedNsIrw>(design_locked_);
+    P_open_irw_ = checked_covariance<kOpenNsIrw>(design_open_, false);
+    P_locked_irw_ = checked_covariance<kLockedNsIrw>(design_locked_, true);
+  } else {
+    open_ = to_fixed<kOpenNs>(design_open_);
+    locked_ = to_fixed<kLockedNs>(design_locked_);
+    P_open_ = checked_covariance<kOpenNs>(design_open_, false);
+    P_locked_ = checked_covariance<kLockedNs>(design_locked_, true);
+  }
   T_ = open.T;
 }
 
