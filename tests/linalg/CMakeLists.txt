@@ -13,3 +13,5 @@ difflock_add_test(NAME test_discretize SOURCES test_discretize.cpp LIBS difflock
 difflock_add_test(NAME test_spectrum SOURCES test_spectrum.cpp LIBS difflock::linalg)
 difflock_add_test(NAME test_box_qp_invariants SOURCES test_box_qp_invariants.cpp
                   LIBS difflock::linalg)
+# FactoredBoxQp: brute force (N = 6, 8), dense KKT and the refactor policy (N = 15).
+difflock_add_test(NAME test_factored_box_qp SOURCES test_factored_box_qp.cpp LIBS difflock::linalg)

@@ -8,6 +8,7 @@
 
 #include "box_qp_problems.hpp"
 #include "difflock/linalg/box_qp.hpp"
+#include "difflock/linalg/factored_box_qp.hpp"
 #include "difflock/test/alloc_counter.hpp"
 
 namespace {
@@ -51,6 +52,51 @@ TEST(BoxQpAllocation, NoHeapDuringSolveN5) {
 }
 TEST(BoxQpAllocation, NoHeapDuringSolveN8) {
   check_no_allocation<8>();
+}
+
+// FactoredBoxQp at horizon size, both factor policies: warm sequences (updates, appends,
+// drift checks), a reset and the cold solve after it, and a bad-input solve.
+template <int N>
+void check_factored_no_allocation(difflock::linalg::FactorPolicy policy) {
+  using difflock::linalg::FactoredBoxQp;
+  using difflock::linalg::FactoredBoxQpOptions;
+  std::mt19937_64 rng(300 + N);
+  const BoxQpProblem<N> base = random_problem<N>(rng, ProblemKind::generic, 1e4);
+  std::vector<Eigen::Matrix<double, N, 1>> fs;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int n = 0; n < 200; ++n) {
+    Eigen::Matrix<double, N, 1> f = base.f;
+    for (int i = 0; i < N; ++i)
+      f(i) += std::abs(base.f(i)) * normal(rng);
+    fs.push_back(f);
+  }
+  auto qp = std::make_unique<FactoredBoxQp<N>>(FactoredBoxQpOptions{.policy = policy});
+  ASSERT_TRUE(qp->set_hessian(base.H));
+  int optimal = 0;
+  long long changes = 0;
+  difflock::test::AllocationCounter counter;
+  {
+    difflock::test::EigenMallocForbidden guard;
+    for (std::size_t n = 0; n < fs.size(); ++n) {
+      if (n == 100) qp->reset();
+      const auto& r = qp->solve(fs[n], base.lower, base.upper);
+      optimal += r.status == BoxQpStatus::optimal;
+      changes += r.work.working_set_changes;
+    }
+    const auto& bad = qp->solve(fs[0], base.upper, base.lower);
+    optimal += bad.status == BoxQpStatus::bad_input;
+  }
+  EXPECT_EQ(counter.count(), 0);
+  EXPECT_EQ(counter.deallocations(), 0);
+  EXPECT_EQ(optimal, static_cast<int>(fs.size()) + 1);
+  EXPECT_GT(changes, 0);
+}
+
+TEST(BoxQpAllocation, FactoredUpdateNoHeapN15) {
+  check_factored_no_allocation<15>(difflock::linalg::FactorPolicy::update);
+}
+TEST(BoxQpAllocation, FactoredRefactorNoHeapN15) {
+  check_factored_no_allocation<15>(difflock::linalg::FactorPolicy::refactor);
 }
 
 }  // namespace

@@ -198,8 +198,10 @@ void solve_free_block(BoxQpWorkspace<N>& ws, int k, const std::array<BoxSide, N>
   }
 }
 
+/// The natural KKT residual ‖x − clamp(x − (Hs x + f), lower, upper)‖∞ for the symmetric
+/// Hessian Hs (see the header comment). Shared by BoxQpSolver and FactoredBoxQp.
 template <int N>
-double natural_residual(const BoxQpWorkspace<N>& ws, const Eigen::Matrix<double, N, 1>& f,
+double natural_residual(const Eigen::Matrix<double, N, N>& Hs, const Eigen::Matrix<double, N, 1>& f,
                         const Eigen::Matrix<double, N, 1>& lo,
                         const Eigen::Matrix<double, N, 1>& up,
                         const Eigen::Matrix<double, N, 1>& x) noexcept {
@@ -207,11 +209,48 @@ double natural_residual(const BoxQpWorkspace<N>& ws, const Eigen::Matrix<double,
   for (int i = 0; i < N; ++i) {
     double g = f(i);
     for (int j = 0; j < N; ++j)
-      g += ws.Hs(i, j) * x(j);
+      g += Hs(i, j) * x(j);
     const double ri = std::abs(x(i) - clamp_box(x(i) - g, lo(i), up(i)));
     r = ri > r ? ri : r;
   }
   return r;
+}
+
+/// What the multiplier test at a working-set minimizer found.
+inline constexpr int kKktOptimal = -1;   ///< every active bound's multiplier is ≥ −tolerance
+inline constexpr int kKktOverflow = -2;  ///< a gradient component is not finite
+
+/// The multiplier test at a working-set minimizer x (shared by BoxQpSolver and
+/// FactoredBoxQp): the index of the bound (lower or upper side) with the most negative
+/// multiplier below −tolerance·(|f_i| + Σ_j |Hs_ij x_j|), skipping the indices set in
+/// no_release; kKktOptimal when there is none, kKktOverflow on a non-finite gradient.
+template <int N>
+int most_negative_multiplier(const Eigen::Matrix<double, N, N>& Hs,
+                             const Eigen::Matrix<double, N, 1>& f,
+                             const Eigen::Matrix<double, N, 1>& x,
+                             const std::array<BoxSide, N>& side, std::uint32_t no_release,
+                             double tolerance) noexcept {
+  int release = kKktOptimal;
+  double most_negative = 0.0;
+  for (int i = 0; i < N; ++i) {
+    const BoxSide s = side[static_cast<std::size_t>(i)];
+    if (s != BoxSide::lower && s != BoxSide::upper) continue;
+    if ((no_release >> i) & 1u) continue;
+    double g = f(i);
+    double mag = std::abs(f(i));
+    for (int j = 0; j < N; ++j) {
+      const double t = Hs(i, j) * x(j);
+      g += t;
+      mag += std::abs(t);
+    }
+    if (!std::isfinite(g)) return kKktOverflow;
+    const double lambda = s == BoxSide::lower ? g : -g;
+    if (lambda < -tolerance * mag && lambda < most_negative) {
+      most_negative = lambda;
+      release = i;
+    }
+  }
+  return release;
 }
 
 /// The solve shared by the cold function and the warm solver. On entry side/x_prev hold the
@@ -350,26 +389,9 @@ void box_qp_run(const Eigen::Matrix<double, N, N>& H, const Eigen::Matrix<double
     just_released = -1;
 
     // At the working-set minimizer: release the most negative multiplier, if any.
-    int release = -1;
-    double most_negative = 0.0;
-    for (int i = 0; i < N; ++i) {
-      if (side[i] != BoxSide::lower && side[i] != BoxSide::upper) continue;
-      if ((no_release >> i) & 1u) continue;
-      double g = f(i);
-      double mag = std::abs(f(i));
-      for (int j = 0; j < N; ++j) {
-        const double t = ws.Hs(i, j) * x(j);
-        g += t;
-        mag += std::abs(t);
-      }
-      if (!std::isfinite(g)) return overflow();
-      const double lambda = side[i] == BoxSide::lower ? g : -g;
-      if (lambda < -opt.tolerance * mag && lambda < most_negative) {
-        most_negative = lambda;
-        release = i;
-      }
-    }
-    if (release < 0) {
+    const int release = most_negative_multiplier<N>(ws.Hs, f, x, side, no_release, opt.tolerance);
+    if (release == kKktOverflow) return overflow();
+    if (release == kKktOptimal) {
       res.status = BoxQpStatus::optimal;
       break;
     }
@@ -379,7 +401,7 @@ void box_qp_run(const Eigen::Matrix<double, N, N>& H, const Eigen::Matrix<double
   // A release decided on the last allowed iteration leaves x at the previous minimizer,
   // which is feasible; the status stays max_iterations.
   if (!x.allFinite()) return overflow();  // a step z − x beyond the double range
-  res.kkt_residual = natural_residual(ws, f, lo, up, x);
+  res.kkt_residual = natural_residual<N>(ws.Hs, f, lo, up, x);
   check_exit<N>(lo, up, opt, res);
 }
 
