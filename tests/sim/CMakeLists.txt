@@ -37,3 +37,5 @@ difflock_add_test(NAME test_sim_driver_supervision SOURCES test_driver_supervisi
 # Issue 16's controllers in the closed loop: limits and the engagement window.
 difflock_add_test(NAME test_sim_new_controllers SOURCES test_new_controllers_closed_loop.cpp
   LIBS difflock::sim)
+# The overspeed metric (issue 16 goal: the driver bound) in closed loop, every controller.
+difflock_add_test(NAME test_sim_overspeed SOURCES test_overspeed_metric.cpp LIBS difflock::sim)

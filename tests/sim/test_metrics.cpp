@@ -81,13 +81,14 @@ TEST(Metrics, JsonKeysAndNulls) {
   sim::Metrics m;  // never activated, timed out
   m.end = sim::EndReason::timeout;
   const nlohmann::json j = sim::to_json(m);
-  for (const char* key : {"synchronized", "failure", "t_start_s", "t_end_s", "t_sync_s",
-                          "v_loss_mps", "jerk_rms_mps3", "brake_impulse_Nms", "engine_impulse_Nms",
-                          "lock_times_s", "shock_energy_J", "peak_yaw_moment_Nm",
-                          "peak_brake_torque_Nm", "peak_brake_request_Nm", "abort_reason"}) {
+  for (const char* key :
+       {"synchronized", "failure", "t_start_s", "t_end_s", "t_sync_s", "v_loss_mps",
+        "jerk_rms_mps3", "brake_impulse_Nms", "engine_impulse_Nms", "lock_times_s",
+        "shock_energy_J", "peak_yaw_moment_Nm", "peak_brake_torque_Nm", "peak_brake_request_Nm",
+        "overspeed_max_mps", "abort_reason"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_EQ(j.size(), 15u);
+  EXPECT_EQ(j.size(), 16u);
   EXPECT_TRUE(j["abort_reason"].is_null());
   EXPECT_EQ(j["failure"], "never_activated");
   EXPECT_TRUE(j["t_sync_s"].is_null());

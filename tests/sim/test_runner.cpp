@@ -56,6 +56,41 @@ TEST(Runner, SynchronizesAndHoldsTwoSeconds) {
   EXPECT_NEAR(m.v_loss_mps, 0.0, 1e-12);
 }
 
+// overspeed_max_mps = max (v − v_driver) over the plant steps after a synchronizing tick:
+// the ScriptedEcu synchronizes on the ticks 1.00 .. 1.49 s (locked at 1.5 s, `done` from
+// then), so those steps run from 1.001 s to 1.500 s; v = v0 − decel·t is a closed form.
+TEST(Runner, OverspeedIsTheLargestExcessWhileSynchronizing) {
+  {  // accelerating: the last synchronizing step, v(1.5) = 11 + 2·1.5
+    ToyParams p;
+    p.decel_mps2 = -2.0;
+    p.driver_speed_mps = 10.0;
+    ToyWorld world(p);
+    ScriptedEcu ecu(1.0);
+    const auto r = sim::run_closed_loop(config(), world, ecu);
+    EXPECT_NEAR(r.metrics.overspeed_max_mps, 11.0 + 2.0 * 1.5 - 10.0, 1e-12);
+  }
+  {  // decelerating: the first step after the activation tick, v(1.001); negative
+    ToyParams p;
+    p.decel_mps2 = 2.0;
+    p.driver_speed_mps = 10.0;
+    ToyWorld world(p);
+    ScriptedEcu ecu(1.0);
+    const auto r = sim::run_closed_loop(config(), world, ecu);
+    EXPECT_NEAR(r.metrics.overspeed_max_mps, 11.0 - 2.0 * 1.001 - 10.0, 1e-12);
+  }
+  {  // no driver speed, or never synchronizing: NaN (null in metrics.json)
+    ToyWorld world(ToyParams{});
+    ScriptedEcu ecu(1.0);
+    EXPECT_TRUE(std::isnan(sim::run_closed_loop(config(), world, ecu).metrics.overspeed_max_mps));
+    ToyParams p;
+    p.driver_speed_mps = 10.0;
+    ToyWorld idle(p);
+    ScriptedEcu never(1e9);
+    EXPECT_TRUE(
+        std::isnan(sim::run_closed_loop(config(3.0), idle, never).metrics.overspeed_max_mps));
+  }
+}
+
 TEST(Runner, EndConditions) {
   {  // never activates -> timeout without a window
     ToyWorld world(ToyParams{});

@@ -18,6 +18,7 @@ struct ToyParams {
   double stall_at_s = -1.0;       ///< health becomes `stalled` at this time (< 0: never)
   double non_finite_at_s = -1.0;  ///< health becomes `non_finite` at this time (< 0: never)
   std::array<bool, kDiffs> locked_at_start{};
+  double driver_speed_mps = std::nan("");  ///< the driver's set speed (NaN: none)
 };
 
 class ToyWorld final : public PlantModel {
@@ -56,6 +57,7 @@ class ToyWorld final : public PlantModel {
     in.engine_torque_Nm = tr_.T_e_Nm;
   }
   double driver_request(double) noexcept override { return 1000.0; }
+  double driver_speed_mps() const noexcept override { return p_.driver_speed_mps; }
 
  private:
   void update() noexcept {

@@ -164,13 +164,13 @@ TEST(Sweep, RunsCsvColumnsAndValues) {
             "synchronized,failure,t_start_s,t_end_s,t_sync_s,v_loss_mps,jerk_rms_mps3,"
             "brake_impulse_Nms,engine_impulse_Nms,lock_times_s.ia,lock_times_s.iw_front,"
             "lock_times_s.iw_rear,shock_energy_J,peak_yaw_moment_Nm,peak_brake_torque_Nm,"
-            "peak_brake_request_Nm,abort_reason,controller_step_us");
+            "peak_brake_request_Nm,overspeed_max_mps,abort_reason,controller_step_us");
   // Row 0: k = (5, 5, 5). t_start = 1/3 printed so it parses back to the same double.
   std::vector<std::string> cells;
   std::stringstream row(l[1]);
   for (std::string c; std::getline(row, c, ',');)
     cells.push_back(c);
-  ASSERT_EQ(cells.size(), 29U);
+  ASSERT_EQ(cells.size(), 30U);
   EXPECT_EQ(cells[0], "0");
   EXPECT_EQ(cells[1], "split_mu/smc/0");
   EXPECT_EQ(cells[8], "5");

@@ -70,6 +70,7 @@ class FaultyPlant final : public PlantModel {
   const PlantTruth& step_truth() const noexcept override { return inner_->step_truth(); }
   void sense(control::EcuInput& in) noexcept override;
   double driver_request(double dt_s) noexcept override { return inner_->driver_request(dt_s); }
+  double driver_speed_mps() const noexcept override { return inner_->driver_speed_mps(); }
   /// The healthy world inside (e.g. to read a TruckWorld's clutch log).
   const PlantModel& healthy() const noexcept { return *inner_; }
 

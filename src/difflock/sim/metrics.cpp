@@ -106,6 +106,7 @@ nlohmann::json to_json(const Metrics& m) {
   j["peak_yaw_moment_Nm"] = num(m.peak_yaw_moment_Nm);
   j["peak_brake_torque_Nm"] = num(m.peak_brake_torque_Nm);
   j["peak_brake_request_Nm"] = num(m.peak_brake_request_Nm);
+  j["overspeed_max_mps"] = num(m.overspeed_max_mps);
   return j;
 }
 
@@ -116,7 +117,9 @@ void MetricsWindow::track_peaks(const PlantTruth& now) noexcept {
 }
 
 void MetricsWindow::open(const PlantTruth& now) noexcept {
+  const double overspeed = overspeed_;  // tracked by the ECU's phase, not by the window
   *this = MetricsWindow{};
+  overspeed_ = overspeed;
   open_ = opened_ = true;
   t0_ = t1_ = now.t_s;
   v0_ = v1_ = now.v_mps;
@@ -150,6 +153,10 @@ void MetricsWindow::add_requests(const std::array<double, 4>& brake_request_Nm) 
     peak_request_ = std::max(peak_request_, std::abs(b));
 }
 
+void MetricsWindow::add_overspeed(double excess_mps) noexcept {
+  if (excess_mps > overspeed_) overspeed_ = excess_mps;  // false for NaN
+}
+
 void MetricsWindow::close(const PlantTruth& now) noexcept {
   if (!open_) return;
   t1_ = now.t_s;
@@ -159,6 +166,7 @@ void MetricsWindow::close(const PlantTruth& now) noexcept {
 }
 
 void MetricsWindow::write(Metrics& m, bool synchronized) const noexcept {
+  m.overspeed_max_mps = std::isfinite(overspeed_) ? overspeed_ : Metrics::kNaN;
   m.activated = opened_;
   if (!opened_) return;
   const double dt = t1_ - t0_;

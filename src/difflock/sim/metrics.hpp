@@ -13,6 +13,12 @@
 // peak_yaw_moment_Nm (max |M_z|), peak_brake_request_Nm (max over wheels and ECU ticks of
 // the brake torque REQUESTED: thesis §5.6.1 compares "peak brake torque requests") and
 // peak_brake_torque_Nm (max over wheels of the delivered T_bi, after the actuator).
+// overspeed_max_mps (issue 16: "never speed the truck above the driver's request by more
+// than a stated bound", supervisor.driver_speed_bound_mps) is max (v − v_driver) over the
+// plant steps that follow an ECU tick whose phase is sync_ia or sync_iw, v the true speed,
+// v_driver the driver's set speed (PlantModel::driver_speed_mps); negative when the
+// synchronization only slowed the truck, NaN when no tick synchronized or the world has no
+// speed-holding driver. It is not confined to the window: the ECU's phase decides.
 //
 // How the integrals are taken: at the plant step h, on the plant's TRUE signals.
 // The torque integrals use the trapezoid rule. Jerk is the backward difference of the true
@@ -76,6 +82,7 @@ struct Metrics {
   double peak_yaw_moment_Nm = kNaN;
   double peak_brake_torque_Nm = kNaN;   ///< delivered (plant) brake torque
   double peak_brake_request_Nm = kNaN;  ///< requested by the ECU (§5.6.1)
+  double overspeed_max_mps = kNaN;      ///< max (v − v_driver) while synchronizing (above)
 };
 
 /// Null (empty) for a synchronized run; otherwise "timeout", "stopped", "road_end",
@@ -100,6 +107,9 @@ class MetricsWindow {
   void add_step(const PlantTruth& now, double h_s) noexcept;
   /// Tracks the ECU's brake requests of one tick (no-op unless open).
   void add_requests(const std::array<double, 4>& brake_request_Nm) noexcept;
+  /// Tracks v − v_driver of one plant step at which the ECU synchronizes (window open or
+  /// not); a NaN difference (no driver speed) is ignored.
+  void add_overspeed(double excess_mps) noexcept;
   /// Closes the window at `now` (t_end).
   void close(const PlantTruth& now) noexcept;
   bool is_open() const noexcept { return open_; }
@@ -118,6 +128,7 @@ class MetricsWindow {
   double a_prev_ = 0.0, e_prev_ = 0.0, b_prev_ = 0.0;
   double jerk_sq_int_ = 0.0, engine_int_ = 0.0, brake_int_ = 0.0;
   double peak_yaw_ = 0.0, peak_brake_ = 0.0, peak_request_ = 0.0;
+  double overspeed_ = -std::numeric_limits<double>::infinity();  ///< -inf: none tracked
 };
 
 }  // namespace difflock::sim

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "difflock/control/ecu_io.hpp"
@@ -82,6 +83,11 @@ class PlantModel {
   /// The driver's PI speed controller, advanced by `dt_s`: its transmission-output engine
   /// torque request (the engine's upper limit during synchronization).
   virtual double driver_request(double dt_s) noexcept = 0;
+  /// The speed the driver asks for (its PI controller's set speed), for the overspeed
+  /// metric (metrics.hpp); NaN for a world without a speed-holding driver.
+  virtual double driver_speed_mps() const noexcept {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
 };
 
 /// Builds plant instances for one prepared configuration (design time; shared by threads,

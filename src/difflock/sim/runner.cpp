@@ -170,6 +170,9 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
   double tick_time_sum = 0.0;
   double t_all_locked = Metrics::kNaN;
   bool ended = false;
+  // The overspeed metric's reference for the plant steps after this tick: the driver's
+  // set speed while the ECU synchronizes, NaN (not tracked) otherwise.
+  double overspeed_ref_mps = Metrics::kNaN;
 
   const auto note_locks = [&](const PlantTruth& tr) noexcept {
     // Once all were locked together every lock time is known: nothing left to note.
@@ -219,6 +222,10 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
         if (all(tr.locked)) window.close(tr);
       }
       window.add_requests(out.brake_request_Nm);
+      overspeed_ref_mps =
+          out.phase == control::Phase::sync_ia || out.phase == control::Phase::sync_iw
+              ? plant.driver_speed_mps()
+              : Metrics::kNaN;
       if (out.phase == control::Phase::aborted) {
         m.end = EndReason::aborted;
         m.abort_reason = out.abort_reason;
@@ -249,6 +256,7 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
     const PlantHealth health = plant.step(cmd);
     const PlantTruth& next = plant.step_truth();
     window.add_step(next, h);
+    window.add_overspeed(next.v_mps - overspeed_ref_mps);
     note_locks(next);
     if (health != PlantHealth::ok) {
       m.end = health == PlantHealth::stalled ? EndReason::stalled : EndReason::plant_fault;

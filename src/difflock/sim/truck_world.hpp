@@ -41,6 +41,7 @@ class TruckWorld final : public PlantModel {
   const PlantTruth& step_truth() const noexcept override { return truth_; }
   void sense(control::EcuInput& in) noexcept override;
   double driver_request(double dt_s) noexcept override;
+  double driver_speed_mps() const noexcept override { return driver_.v_ref_mps(); }
 
   const plant::Plant& plant() const noexcept { return plant_; }
 

@@ -85,6 +85,7 @@ const std::vector<std::string>& metric_columns() {
                                              "peak_yaw_moment_Nm",
                                              "peak_brake_torque_Nm",
                                              "peak_brake_request_Nm",
+                                             "overspeed_max_mps",
                                              "abort_reason"};
   return cols;
 }
