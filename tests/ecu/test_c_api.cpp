@@ -159,9 +159,11 @@ TEST(EcuCApi, ClosedLoopThroughTheCApiEqualsSimulate) {
 
 // The inputs of a whole closed-loop run (activation, both configurations, done) replayed
 // into a fresh C-API ECU: no heap allocation in any step, the same outputs as in the loop.
+// Every controller, issue 16's included: these are ticks with the engine saturated and the
+// QPs' bounds active, which the synthetic inputs of tests/control need not reach.
 TEST(EcuCApi, StepIsAllocationFree) {
   ASSERT_TRUE(difflock::test::allocation_counting_active());
-  for (const char* controller : {"lqr", "mpc", "smc"}) {
+  for (const char* controller : {"lqr", "mpc", "smc", "mpc_act", "smc_exp", "alloc"}) {
     SCOPED_TRACE(controller);
     const ds::PreparedScenario prep = prepared("split-mu", controller);
     std::vector<dc::EcuInput> inputs;
