@@ -21,8 +21,8 @@
 //    The factor is computed from scratch (O(k³)) only
 //      * at the first solve after set_hessian/reset,
 //      * when an appended pivot would not be positive (rounding on a nearly singular H),
-//      * when the drift check fails: at every point the solver is about to declare optimal
-//        with a factor that has been updated since it was last computed, the free rows'
+//      * when the drift check fails: where the solver is about to declare optimal with a
+//        factor that has been updated since it was computed or last checked, the free rows'
 //        stationarity |(H x + f)_i| is compared with drift_tolerance · s_i,
 //        s_i = |f_i| + √H_ii Σ_j √H_jj |x_j| (a bound on the rounding of a backward-stable
 //        Cholesky solve of that row); above it the update has lost accuracy, the factor is
@@ -250,11 +250,16 @@ class FactoredBoxQp {
           detail::most_negative_multiplier<N>(H_, f, x, side_, no_release, options_.qp.tolerance);
       if (release == detail::kKktOverflow) return fail(lo, up, BoxQpStatus::bad_input);
       if (release == detail::kKktOptimal) {
-        if (updated_since_factor_ && drifted(f, x)) {  // re-solve with a fresh factor
-          ++res.work.drift_refactors;
-          ++stats_.drift_refactors;
-          if (!refactor()) return fail(lo, up, BoxQpStatus::not_convex);
-          continue;
+        if (updated_since_factor_) {
+          if (drifted(f, x)) {  // re-solve with a fresh factor
+            ++res.work.drift_refactors;
+            ++stats_.drift_refactors;
+            if (!refactor()) return fail(lo, up, BoxQpStatus::not_convex);
+            continue;
+          }
+          // Verified: the factor's error E = L Lᵀ − H_FF does not change until the next
+          // update, so later solves on this factor skip the O(kN) check.
+          updated_since_factor_ = false;
         }
         res.status = BoxQpStatus::optimal;
         break;
@@ -493,8 +498,9 @@ class FactoredBoxQp {
   double floor_ = 0.0;
   bool convex_ = false;
   bool factored_ = false;
-  bool stale_ = false;                 ///< refactor policy: the free set changed
-  bool updated_since_factor_ = false;  ///< the factor was modified since it was computed
+  bool stale_ = false;  ///< refactor policy: the free set changed
+  /// The factor was modified since it was computed or last passed the drift check.
+  bool updated_since_factor_ = false;
   bool has_previous_ = false;
   FactoredBoxQpResult<N> result_;
   FactoredBoxQpStats stats_;
