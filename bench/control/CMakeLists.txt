@@ -1,1 +1,1 @@
-difflock_add_bench(NAME bench_control SOURCES bench_ecu.cpp LIBS difflock::control)
+difflock_add_bench(NAME bench_control SOURCES bench_ecu.cpp LIBS difflock::control difflock::sim)

@@ -403,3 +403,48 @@ TEST(NewControllers, EcuTickIsAllocationFree) {
     EXPECT_EQ(out.phase, Phase::sync_ia) << to_string(k);
   }
 }
+
+// mpc_act's own QPs (the 15-variable horizon problems of a synchronization, both
+// configurations): each tick's answer — from the factor the controller carries and updates
+// across ticks — equals a cold solve that factors from scratch at every working-set change,
+// and satisfies the KKT conditions (the natural residual relative to the gradient's scale).
+TEST(MpcAct, QpAnswersEqualARefactoringSolveAndAreOptimal) {
+  Ecu ecu(design_for(ControllerKind::mpc_act));
+  EcuOutput out;
+  const auto* c = static_cast<const MpcActController*>(ecu.controller());
+  ASSERT_NE(c, nullptr);
+  long long updates = 0;
+  int solved = 0, with_active_bounds = 0;
+  for (int i = 0; i < 400; ++i) {
+    EcuInput in = spin_input(0.01 * i, 8.0 - 0.03 * (i % 200));
+    if (i >= 200) {
+      in.lock_engaged = {true, false, false};
+      in.wheel_speed_radps = {23.0 + 0.01 * (i - 200), 21.0, 23.0, 21.0 + 0.01 * (i - 200)};
+    }
+    ecu.tick(in, out);
+    const MpcActController::Qp* qp = c->last_qp();
+    if (qp == nullptr) continue;
+    ++solved;
+    const auto& r = qp->result();
+    ASSERT_EQ(r.status, linalg::BoxQpStatus::optimal) << i;
+    updates += r.work.factor_updates;
+    linalg::FactoredBoxQp<kMpcActVars> ref(
+        linalg::FactoredBoxQpOptions{.policy = linalg::FactorPolicy::refactor});
+    ASSERT_TRUE(ref.set_hessian(qp->hessian()));
+    const auto& rr = ref.solve(qp->last_f(), qp->last_lower(), qp->last_upper());
+    ASSERT_EQ(rr.status, linalg::BoxQpStatus::optimal) << i;
+    const double scale =
+        qp->hessian().cwiseAbs().maxCoeff() * std::max(1.0, r.x.cwiseAbs().maxCoeff()) +
+        qp->last_f().cwiseAbs().maxCoeff();
+    EXPECT_LE(r.kkt_residual, 1e-9 * scale) << i;
+    // Requests in N m: agreement to 1 mN m.
+    EXPECT_LE((r.x - rr.x).cwiseAbs().maxCoeff(), 1e-3) << i;
+    bool active = false;
+    for (int k = 0; k < kMpcActVars; ++k)
+      active = active || r.x(k) == qp->last_lower()(k) || r.x(k) == qp->last_upper()(k);
+    with_active_bounds += active;
+  }
+  EXPECT_GT(solved, 300);
+  EXPECT_GT(with_active_bounds, 0);  // the constrained case is covered
+  EXPECT_GT(updates, 0);             // and the updated factor is what answered
+}

@@ -23,6 +23,7 @@ void MpcActController::setup() noexcept {
 
 void MpcActController::reset() noexcept {
   qp4_.reset();
+  last_solved_ = 0;
   qp3_.reset();
   for (Vec5& r : ring_)
     r.setZero();
@@ -46,6 +47,7 @@ template <int N>
 StepInfo MpcActController::run(const ControlProblem<N>& p, const MpcActMatrices<N>& c, Qp& qp,
                                Vec5& u) noexcept {
   StepInfo info;
+  last_solved_ = 0;
   const bool locked = N == estimation::kLockedStates;
   if (locked != last_locked_) {  // the other configuration's working set means nothing here
     qp.reset();
@@ -116,6 +118,7 @@ StepInfo MpcActController::run(const ControlProblem<N>& p, const MpcActMatrices<
     }
   }
   const linalg::BoxQpResult<kMpcActVars>& res = qp.solve(f, lo, hi);
+  last_solved_ = N;
   info.qp_iterations = res.iterations;
   if (res.status == linalg::BoxQpStatus::not_convex ||
       res.status == linalg::BoxQpStatus::bad_input) {

@@ -67,6 +67,12 @@ class MpcActController final : public SyncController {
   using Qp = linalg::FactoredBoxQp<kMpcActVars>;
   const Qp& qp_open() const noexcept { return qp4_; }
   const Qp& qp_locked() const noexcept { return qp3_; }
+  /// The QP the last step solved (nullptr before the first, or when that step had bad
+  /// input and solved none): its result carries the step's iterations and factorization
+  /// work (FactoredBoxQpResult::work), its stats() the totals since construction.
+  const Qp* last_qp() const noexcept {
+    return last_solved_ == 0 ? nullptr : (last_solved_ == 3 ? &qp3_ : &qp4_);
+  }
   /// Predicted delivered torques (the lag states) at the last step.
   const Vec5& actuator_state() const noexcept { return y_; }
 
@@ -86,6 +92,7 @@ class MpcActController final : public SyncController {
   Vec5 y_ = Vec5::Zero();
   bool primed_ = false;
   bool last_locked_ = false;
+  int last_solved_ = 0;  ///< states of the QP the last step solved (4, 3; 0: none)
 };
 
 }  // namespace difflock::control
