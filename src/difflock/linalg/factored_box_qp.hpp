@@ -404,7 +404,9 @@ class FactoredBoxQp {
     for (int j = 0; j < m; ++j) {  // rank-one update of the trailing m×m block
       const int jj = p + j;
       const double ljj = L_(jj, jj);
-      const double r = std::hypot(ljj, t_(j));
+      // sqrt, not std::hypot (several times slower): the entries of a Cholesky factor of a
+      // finite H are bounded by max √H_ii, far from overflow.
+      const double r = std::sqrt(ljj * ljj + t_(j) * t_(j));
       const double c = r / ljj;
       const double s = t_(j) / ljj;
       L_(jj, jj) = r;
