@@ -187,6 +187,24 @@ void write_smc(CppWriter& w, const std::string& p, const dc::SmcMatrices<N>& m) 
   w.matrix(p + ".k", m.k);
 }
 
+template <int N>
+void write_alloc(CppWriter& w, const std::string& p, const dc::AllocMatrices<N>& m) {
+  w.matrix(p + ".B", m.B);
+  w.matrix(p + ".G", m.G);
+  w.matrix(p + ".gain", m.gain);
+  for (std::size_t i = 0; i < m.P.size(); ++i)
+    w.matrix(p + ".P[" + std::to_string(i) + "]", m.P[i]);
+}
+
+template <int N>
+void write_mpc_act(CppWriter& w, const std::string& p, const dc::MpcActMatrices<N>& m) {
+  w.matrix(p + ".H", m.H);
+  w.matrix(p + ".M", m.M);
+  w.matrix(p + ".B1", m.B1);
+  w.matrix(p + ".B2", m.B2);
+  w.matrix(p + ".G_d", m.G_d);
+}
+
 /// Every member of Calibration (calibration.hpp), in the order of calibration_json.cpp's
 /// field lists. scripts/embedded.sh checks the result: the host build of the generated
 /// source must give back calibration.json's canonical text (embedded/app/cal_check.cpp).
@@ -216,6 +234,9 @@ std::string calibration_cpp(const dc::Calibration& c, const std::string& origin)
   w.number("supervisor.wheel_stuck_time_s", s.wheel_stuck_time_s);
   w.number("supervisor.lock_switch_timeout_s", s.lock_switch_timeout_s);
   w.number("supervisor.lock_engage_time_s", s.lock_engage_time_s);
+  w.number("supervisor.spin_gone_time_s", s.spin_gone_time_s);
+  w.number("supervisor.driver_speed_bound_mps", s.driver_speed_bound_mps);
+  w.flag("supervisor.window_entry_faults", s.window_entry_faults);
   const dc::ActuatorMonitorConfig& m = c.monitor.config;
   const std::string mc = "monitor.config.";
   w.flag(mc + "enabled", m.enabled);
@@ -268,6 +289,32 @@ std::string calibration_cpp(const dc::Calibration& c, const std::string& origin)
       w.number("smc.phi_radps", c.smc.phi_radps);
       write_smc(w, "smc.open", c.smc.open);
       write_smc(w, "smc.locked", c.smc.locked);
+      break;
+    case dc::ControllerKind::mpc_act: {
+      const dc::MpcActCalibration& a = c.mpc_act;
+      w.number("mpc_act.Ts_s", a.Ts_s);
+      w.integer("mpc_act.horizon", a.horizon);
+      w.integer("mpc_act.engine_delay_ticks", a.engine_delay_ticks);
+      w.integer("mpc_act.brake_delay_ticks", a.brake_delay_ticks);
+      w.matrix("mpc_act.lag_factor", a.lag_factor);
+      w.matrix("mpc_act.rate_box_Nm", a.rate_box_Nm);
+      w.matrix("mpc_act.r_move", a.r_move);
+      write_mpc_act(w, "mpc_act.open", a.open);
+      write_mpc_act(w, "mpc_act.locked", a.locked);
+      break;
+    }
+    case dc::ControllerKind::smc_exp:
+      w.number("smc_exp.phi_radps", c.smc_exp.phi_radps);
+      w.number("smc_exp.delta0", c.smc_exp.delta0);
+      w.number("smc_exp.alpha_per_radps", c.smc_exp.alpha_per_radps);
+      w.number("smc_exp.p", c.smc_exp.p);
+      w.number("smc_exp.lambda_per_s", c.smc_exp.lambda_per_s);
+      write_smc(w, "smc_exp.open", c.smc_exp.open);
+      write_smc(w, "smc_exp.locked", c.smc_exp.locked);
+      break;
+    case dc::ControllerKind::alloc:
+      write_alloc(w, "alloc.open", c.alloc.open);
+      write_alloc(w, "alloc.locked", c.alloc.locked);
       break;
     default:  // a controller added later: its section must be written here as well
       throw std::invalid_argument("controller kind " +
