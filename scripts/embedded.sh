@@ -20,6 +20,8 @@
 # Exits non-zero on any difference or budget breach.
 #   bash scripts/embedded.sh                    # uses the Release build in build/
 #   BUILD_DIR=... PIL_CONTROLLERS="lqr smc" bash scripts/embedded.sh
+#   PIL_CONTROLLERS="mpc_act smc_exp alloc" bash scripts/embedded.sh   # issue 16's (not in
+#                                               # the default set: CI's time)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 t0=$SECONDS
@@ -44,7 +46,9 @@ FLASH_BUDGET=${FLASH_BUDGET:-98304}   # 96 KiB; measured 66 636..68 060 B (44 26
 RAM_BUDGET=${RAM_BUDGET:-147456}      # 144 KiB; measured 114 104 B, mostly the Ecu object: it
                                       # holds mpc_act's horizon storage whichever controller
                                       # runs (23 840 B before issue 16)
-STACK_BUDGET=${STACK_BUDGET:-2048}    # 2 KiB; measured 1 472 B per tick
+STACK_BUDGET=${STACK_BUDGET:-4096}    # 4 KiB; measured per tick 1 472 B (lqr, mpc, smc),
+                                      # 1 552 B (smc_exp, alloc), 3 064 B (mpc_act: its
+                                      # horizon's free response lives on the stack)
 ICOUNT_SHIFT=6                        # one instruction = 64 ns of virtual time
 
 build=${BUILD_DIR:-build}
