@@ -24,7 +24,7 @@
 // and for mpc_act the horizon QP's work per solve (FactoredBoxQpResult::work):
 //   qp_ws_changes_mean/max, qp_updates_mean, qp_refactors_mean.
 //
-// qp_mpc_act/{update,refactor}: the QPs mpc_act solved in those replays (15 variables,
+// bench_qp/mpc_act_{update,refactor}: the QPs mpc_act solved in those replays (15 variables,
 // each run's own condensed H), re-solved in order with its warm starts by
 // linalg::FactoredBoxQp with the factor updated across working-set changes (what the
 // controller does) and recomputed at every change (the reference), timing each solve:
