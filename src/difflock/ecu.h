@@ -63,7 +63,9 @@ enum difflock_abort_reason {
   DIFFLOCK_ABORT_LOCK_SWITCH_FAULT = 4,
   DIFFLOCK_ABORT_ACTUATOR_FAULT = 5,
   DIFFLOCK_ABORT_CONTROLLER_FAULT = 6,
-  DIFFLOCK_ABORT_SPIN_GONE = 7,       /**< not a fault: the spin-out ended, locks not forced */
+  DIFFLOCK_ABORT_SPIN_GONE = 7,       /**< not a fault: the spin-out ended, locks not forced;
+                                          reported with DIFFLOCK_PHASE_INACTIVE (re-armed) until
+                                          the next activation */
   DIFFLOCK_ABORT_NOT_SYNCHRONIZED = 8 /**< the difference never held the window */
 };
 

@@ -1,9 +1,12 @@
 // Driver supervision (issue 16 item 3), at the supervisor: the three options of
 // SupervisorConfig, each off by default (the thesis), each with its invariant:
 //  - spin_gone_time_s: a synchronization whose spin-out has gone (measured differences
-//    below the activation threshold, the brakes not holding the spun side back) ends with
-//    AbortReason::spin_gone after exactly that time, requesting no lock it had not got;
-//    one whose brakes still hold a spinning wheel back never does;
+//    below the activation threshold, the brakes not holding the spun side back, the wheels
+//    turning together below the window on the clutch's time scale) is released after that
+//    time plus the averaging's settling (the phase back to inactive, reason spin_gone),
+//    requesting no lock it had not got, and re-arms: the next spin-out activates again;
+//    one whose brakes still hold a spinning wheel back never is, nor one whose difference
+//    keeps coming into the window (loose gravel: the clutch can still lock it);
 //  - window_entry_faults: the silent-lock-switch check ends in not_synchronized, never
 //    lock_switch_fault, when the measured difference never held the window (an estimate
 //    inside it while the wheels are not); with the measured difference inside the window
@@ -54,25 +57,34 @@ struct Ending {
 };
 
 /// Activates on a 5 rad/s front-wheel spin (iw_front +, so wheel 1 is ahead), then from
-/// t = 0.5 s the spin is gone: every difference 0.85 rad/s (in the window, so the locks are
-/// requested but the switches stay silent) with `brakes` commanded.
-Ending release_case(const dc::SupervisorConfig& c, std::array<double, 4> brakes, double seconds) {
+/// t = 0.5 s the spin is gone: every difference `after` rad/s (a function of time) with
+/// `brakes` commanded. Stops at the first release (or abort) after the activation.
+template <class After>
+Ending release_case(const dc::SupervisorConfig& c, std::array<double, 4> brakes, double seconds,
+                    After after) {
   dc::Supervisor s(c, kR);
   Ending e;
   double t_activation = 0.0;
   for (int k = 0; k * kTs <= seconds; ++k) {
     const double t = k * kTs;
     const bool spinning = t < 0.5;
-    auto in = input(t, 5.0, spinning ? std::array{2.5, 5.0, 0.1} : std::array{0.85, 0.85, 0.85});
+    const double d = after(t);
+    auto in = input(t, 5.0, spinning ? std::array{2.5, 5.0, 0.1} : std::array{d, d, d});
     if (!spinning) in.brake_command_Nm = brakes;
     const dc::Phase before = s.phase();
     s.step(in, e.out);
     if (before == dc::Phase::inactive && e.out.phase != dc::Phase::inactive) t_activation = t;
     e.t_s = t;
     e.t_active_s = t - t_activation;
-    if (e.out.phase == dc::Phase::aborted) break;
+    if (before != dc::Phase::inactive && !e.out.controlling) break;
   }
   return e;
+}
+
+/// The wheels turn together after the patch: 0.05 rad/s apart (the controller's brakes
+/// cannot open the difference on dry road).
+Ending release_case(const dc::SupervisorConfig& c, std::array<double, 4> brakes, double seconds) {
+  return release_case(c, brakes, seconds, [](double) { return 0.05; });
 }
 
 }  // namespace
@@ -88,19 +100,50 @@ TEST(DriverSupervision, ReleasesWithoutForcingOnceTheSpinIsGoneForTheStatedTime)
   dc::SupervisorConfig c;
   c.spin_gone_time_s = 1.0;
   c.lock_switch_timeout_s = 10.0;  // the silent switches must not end it first
-  // Brakes on the wheels that were behind (2 and the rear axle): the controller creating
-  // the difference, not holding a spin back.
+  // Brakes on the wheels that were behind (2 and the rear axle): the controller trying to
+  // create the difference, not holding a spin back.
   const Ending e = release_case(c, {0.0, 800.0, 400.0, 400.0}, 5.0);
-  ASSERT_EQ(e.out.phase, dc::Phase::aborted);
+  ASSERT_EQ(e.out.phase, dc::Phase::inactive);  // released and re-armed, not latched
   EXPECT_EQ(e.out.abort_reason, dc::AbortReason::spin_gone);
-  // Gone from t = 0.5 s on: released 1 s later (one tick of slack for the timer start).
-  EXPECT_NEAR(e.t_s, 1.5, kTs + 1e-9);
+  // Gone from t = 0.5 s on, the averaged front difference (time constant
+  // lock_engage_time_s, from 5 rad/s at the activation) below ω_lb after
+  // τ ln((5 − 0.05)/(0.2 − 0.05)); released 1 s after that (one tick of slack each).
+  const double settle = c.lock_engage_time_s * std::log((5.0 - 0.05) / (c.omega_lb_radps - 0.05));
+  EXPECT_GT(e.t_s, 1.5);
+  EXPECT_NEAR(e.t_s, 0.5 + settle + 1.0, 3 * kTs);
   EXPECT_FALSE(e.out.controlling);
   for (bool r : e.out.lock_request)
     EXPECT_FALSE(r);  // no lock had engaged: none stays requested
   // Without brakes at all the spin is as gone.
   EXPECT_EQ(release_case(c, {0.0, 0.0, 0.0, 0.0}, 5.0).out.abort_reason,
             dc::AbortReason::spin_gone);
+}
+
+TEST(DriverSupervision, AReleaseReArmsForTheNextSpinOut) {
+  dc::SupervisorConfig c;
+  c.spin_gone_time_s = 1.0;
+  c.lock_switch_timeout_s = 10.0;
+  dc::Supervisor s(c, kR);
+  dc::SupervisorOutput out;
+  double t_release = -1.0, t_again = -1.0;
+  for (int k = 0; k * kTs <= 6.0; ++k) {
+    const double t = k * kTs;
+    // A spin-out, the wheels together from 0.5 s, a second spin-out from 4 s on.
+    const double f = t < 0.5 ? 5.0 : (t < 4.0 ? 0.05 : 4.0);
+    s.step(input(t, 5.0, {0.05, f, 0.05}), out);
+    if (t_release < 0.0 && t > 0.5 && out.phase == dc::Phase::inactive) {
+      t_release = t;
+      EXPECT_EQ(out.abort_reason, dc::AbortReason::spin_gone);
+    }
+    if (t_release > 0.0 && t_again < 0.0 && out.controlling) {
+      t_again = t;
+      EXPECT_EQ(out.abort_reason, dc::AbortReason::none);  // a new synchronization
+      EXPECT_NEAR(out.t_active_s, 0.0, 1e-12);             // timed from its own start
+    }
+  }
+  ASSERT_GT(t_release, 1.5);
+  EXPECT_LT(t_release, 4.0);
+  EXPECT_NEAR(t_again, 4.0, kTs + 1e-9);
 }
 
 TEST(DriverSupervision, KeepsSynchronizingWhileTheBrakesHoldASpinBack) {
@@ -117,6 +160,24 @@ TEST(DriverSupervision, KeepsSynchronizingWhileTheBrakesHoldASpinBack) {
   off.spin_gone_time_s = 0.0;
   EXPECT_EQ(release_case(off, {0.0, 800.0, 400.0, 400.0}, 6.0).out.abort_reason,
             dc::AbortReason::timeout);
+}
+
+TEST(DriverSupervision, KeepsSynchronizingADifferenceThatKeepsComingIntoTheWindow) {
+  dc::SupervisorConfig c;
+  c.spin_gone_time_s = 1.0;
+  c.lock_switch_timeout_s = 10.0;
+  c.timeout_s = 4.0;
+  // Loose gravel: the brakes on the wheels behind hold every difference around the
+  // reference, but the road shakes it by ±1 rad/s at 5 Hz, so the clutch has not yet seen
+  // the window for its engagement time. The lock can still engage: no release.
+  const auto gravel = [](double t) { return 0.85 + std::sin(2.0 * 3.141592653589793 * 5.0 * t); };
+  const Ending e = release_case(c, {0.0, 800.0, 400.0, 400.0}, 6.0, gravel);
+  EXPECT_EQ(e.out.phase, dc::Phase::aborted);
+  EXPECT_EQ(e.out.abort_reason, dc::AbortReason::timeout);
+  // Held steadily inside the window it is the same: a difference the clutch can lock.
+  const Ending steady =
+      release_case(c, {0.0, 800.0, 400.0, 400.0}, 6.0, [](double) { return 0.85; });
+  EXPECT_EQ(steady.out.abort_reason, dc::AbortReason::timeout);
 }
 
 TEST(DriverSupervision, LatchesTheSpeedAtActivation) {

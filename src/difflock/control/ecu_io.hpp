@@ -55,7 +55,8 @@ enum class AbortReason : std::uint8_t {
   actuator_fault,     ///< the wheels do not respond to the commanded torques
   controller_fault,   ///< the controller's solver failed
   /// Not a fault: the spin-out ended, the locks were not forced
-  /// (supervisor.spin_gone_time_s); brakes released, engine back to the driver.
+  /// (supervisor.spin_gone_time_s); brakes released, engine back to the driver. Reported
+  /// with Phase::inactive: the supervisor re-arms for the next spin-out, which clears it.
   spin_gone,
   /// The difference never held the engagement window on the measured wheel speeds, so a
   /// silent lock switch cannot be told (supervisor.window_entry_faults).

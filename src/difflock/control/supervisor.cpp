@@ -62,6 +62,8 @@ void Supervisor::reset() noexcept {
   have_last_wheels_ = false;
   spin_sign_ = {1.0, 1.0, 1.0};
   spin_gone_since_s_ = kNoTime;
+  diff_lp_.fill(0.0);
+  diff_lp_t_s_ = kNoTime;
   driver_speed_mps_ = 0.0;
   meas_window_since_s_.fill(kNoTime);
   meas_window_held_.fill(false);
@@ -159,13 +161,40 @@ bool Supervisor::spin_gone(const SupervisorInput& in,
   // Brake torque difference along each difference (front minus rear axle, left minus right
   // wheel): positive when the brakes slow the side that was ahead at activation.
   const std::array<double, kDifferentials> db{b[0] + b[1] - b[2] - b[3], b[0] - b[1], b[2] - b[3]};
+  // The measured difference averaged over the clutch's engagement time (first-order, time
+  // constant lock_engage_time_s): what the clutch sees, without the sensor noise that would
+  // break the hold timer. Exact for a difference held over the tick.
+  const double dt = std::isnan(diff_lp_t_s_) ? 0.0 : std::max(0.0, in.t_s - diff_lp_t_s_);
+  const double a = cfg_.lock_engage_time_s > 0.0 ? std::exp(-dt / cfg_.lock_engage_time_s) : 0.0;
   bool gone = true;
   for (int d = 0; d < kDifferentials; ++d) {
     const auto i = static_cast<std::size_t>(d);
+    diff_lp_[i] = std::isnan(diff_lp_t_s_) ? diff[i] : a * diff_lp_[i] + (1.0 - a) * diff[i];
     if (in.lock_engaged[i]) continue;
-    gone = gone && std::abs(diff[i]) < cfg_.omega_controller_radps && spin_sign_[i] * db[i] <= 0.0;
+    // Gone: no spin-out (below the activation threshold), the brakes not holding the spun
+    // side back, and the wheels turning together below the window on the clutch's time
+    // scale. A difference that keeps coming into the window (loose gravel under a
+    // controller that holds it there) is one the clutch can still lock: not a release.
+    gone = gone && std::abs(diff[i]) < cfg_.omega_controller_radps &&
+           spin_sign_[i] * db[i] <= 0.0 && std::abs(diff_lp_[i]) < cfg_.omega_lb_radps;
   }
+  diff_lp_t_s_ = in.t_s;
   return held(gone, in.t_s, spin_gone_since_s_, cfg_.spin_gone_time_s);
+}
+
+void Supervisor::rearm() noexcept {
+  phase_ = Phase::inactive;
+  reason_ = AbortReason::spin_gone;  // reported until the next activation
+  t_start_s_ = 0.0;
+  requested_since_s_.fill(kNoTime);
+  coupled_since_s_.fill(kNoTime);
+  could_have_engaged_.fill(false);
+  spin_gone_since_s_ = kNoTime;
+  meas_window_since_s_.fill(kNoTime);
+  meas_window_held_.fill(false);
+  entered_.fill(false);
+  diff_lp_.fill(0.0);
+  diff_lp_t_s_ = kNoTime;
 }
 
 bool Supervisor::in_window(double diff) const noexcept {
@@ -264,6 +293,7 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept
     }
     if (spin && !all_locked) {
       t_start_s_ = in.t_s;
+      reason_ = AbortReason::none;  // a new synchronization (after a spin_gone release)
       driver_hold_Nm_ = have_last_driver_ ? last_driver_request_Nm_ : in.driver_engine_request_Nm;
       latch_signs(in.est_omega);
       for (int d = 0; d < kDifferentials; ++d)
@@ -284,8 +314,7 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept
   }
   if ((phase_ == Phase::sync_ia || phase_ == Phase::sync_iw) && cfg_.spin_gone_time_s > 0.0 &&
       spin_gone(in, diff)) {
-    phase_ = Phase::aborted;
-    reason_ = AbortReason::spin_gone;
+    rearm();  // released, ready for the next spin-out
   }
   if (phase_ != last_phase_) {  // a synchronization phase begins: nothing entered yet
     phase_start_s_ = in.t_s;

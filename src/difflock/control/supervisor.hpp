@@ -25,8 +25,9 @@
 // was held lock_engage_time_s, long enough for the clutch to engage, with the switch
 // silent), actuator_fault (from the ECU's actuator monitor), controller_fault (reported by the
 // caller through abort()). Driver supervision (SupervisorConfig, off in the thesis): spin_gone
-// (the spin-out ended; the locks are not forced), not_synchronized (the lock-switch check
-// fired but the measured difference never held the window).
+// (the spin-out ended; the locks are not forced; not latched: back to inactive with this
+// reason until the next activation), not_synchronized (the lock-switch check fired but the
+// measured difference never held the window).
 //
 // References (3.1)/(3.71): ω_avg_ref = (1 + κ_ref) v̂ / r with rate (1 + κ_ref) a / r (3.72);
 // each difference reference is ±omega_ref on the side chosen by the policy at activation:
@@ -95,6 +96,9 @@ class Supervisor {
   /// spin_gone_time_s: true once the spin-out has been gone for that long.
   bool spin_gone(const SupervisorInput& in,
                  const std::array<double, kDifferentials>& diff) noexcept;
+  /// The spin_gone release: back to inactive (reason spin_gone until the next activation),
+  /// the per-synchronization timers cleared.
+  void rearm() noexcept;
   void fill_outputs(const SupervisorInput& in, SupervisorOutput& out) const noexcept;
   bool in_window(double diff) const noexcept;
 
@@ -119,6 +123,8 @@ class Supervisor {
   // Driver supervision (issue 16 item 3).
   std::array<double, kDifferentials> spin_sign_{1.0, 1.0, 1.0};  ///< est. sign at activation
   double spin_gone_since_s_ = 0.0;
+  std::array<double, kDifferentials> diff_lp_{};  ///< measured differences, averaged (spin_gone)
+  double diff_lp_t_s_ = 0.0;                      ///< time of diff_lp_ (NaN: not started)
   double driver_speed_mps_ = 0.0;
   std::array<double, kDifferentials> meas_window_since_s_{};  ///< requested, measured in window
   std::array<bool, kDifferentials> meas_window_held_{};       ///< ... for lock_engage_time_s

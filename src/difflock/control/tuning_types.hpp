@@ -114,11 +114,16 @@ struct SupervisorConfig {
   // "driver_supervision" switches all three on (spin_gone_time_s = 1 s, bound 0.5 m/s).
   /// supervisor.spin_gone_time_s: end a synchronization without forcing the locks
   /// (AbortReason::spin_gone) once, for this long without a break, every open
-  /// differential's measured difference is below omega_controller_radps and the brakes
+  /// differential's measured difference is below omega_controller_radps, the brakes
   /// do not hold back the side that spun at activation (sign of the estimated difference
-  /// then times the brake-torque difference commanded at the previous tick <= 0): the
-  /// wheels no longer spin out, and a difference the controller keeps in the window is
-  /// one it creates itself. 0: off (the thesis forces all three locks).
+  /// then times the brake-torque difference commanded at the previous tick <= 0), and the
+  /// measured difference averaged over the clutch's engagement time (first order, time
+  /// constant lock_engage_time_s) is below the window (< omega_lb_radps): the wheels no
+  /// longer spin out and turn together, so a lock could only be forced. A difference that
+  /// keeps coming into the window (loose gravel) is one the clutch can still lock: no
+  /// release. The release re-arms: the phase goes back to inactive (reason spin_gone
+  /// until the next activation) and the next spin-out starts a new synchronization.
+  /// 0: off (the thesis forces all three locks).
   double spin_gone_time_s = 0.0;
   /// supervisor.driver_speed_bound_mps: while synchronizing, the engine's upper limit is
   /// lowered to the driver's live request as the estimated speed rises from v_d + b/2 to

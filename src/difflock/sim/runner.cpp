@@ -169,6 +169,7 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
   PlantCommand cmd;
   double tick_time_sum = 0.0;
   double t_all_locked = Metrics::kNaN;
+  double t_released = Metrics::kNaN;  // a spin_gone release the supervisor re-armed after
   bool ended = false;
 
   const auto note_locks = [&](const PlantTruth& tr) noexcept {
@@ -219,7 +220,18 @@ RunResult run_closed_loop(const SimConfig& sim, PlantModel& plant, EcuController
         if (all(tr.locked)) window.close(tr);
       }
       window.add_requests(out.brake_request_Nm);
-      if (out.phase == control::Phase::aborted) {
+      // supervisor.spin_gone_time_s releases a synchronization and re-arms (phase inactive,
+      // reason spin_gone): the run ends released once no new spin-out has come for
+      // hold_after_lock_s, as a synchronized run ends that long after its last lock.
+      const bool released = out.phase == control::Phase::inactive &&
+                            out.abort_reason == control::AbortReason::spin_gone;
+      if (!released) {
+        t_released = Metrics::kNaN;
+      } else if (std::isnan(t_released)) {
+        t_released = tr.t_s;
+      }
+      if (out.phase == control::Phase::aborted ||
+          (released && tr.t_s >= t_released + sim.hold_after_lock_s - 0.5 * h)) {
         m.end = EndReason::aborted;
         m.abort_reason = out.abort_reason;
         ended = true;

@@ -5,7 +5,8 @@
 //   h_s = 0.0025             # plant step; must divide ecu_period_s (plant.hpp: why 2.5 ms)
 //   ecu_period_s = 0.01      # ECU period Ts: sensors sampled, ECU ticked
 //   duration_s = 30.0        # run ends with failure "timeout" when reached unsynchronized
-//   hold_after_lock_s = 2.0  # keep running this long after the last lock, then stop
+//   hold_after_lock_s = 2.0  # keep running this long after the last lock, then stop (and
+//                            # after a spin_gone release without a new spin-out)
 //   end_on_lock = true       # false: run to duration_s even after all locks engaged
 //   stop_speed_mps = 0.1     # vehicle counted as stopped below this speed -> "stopped"
 //   trace_decimation = 4     # plant steps per trace row (default: one row per ECU tick)
