@@ -32,10 +32,19 @@
 // solved at run time with linalg::FactoredBoxQp, whose Cholesky factor is kept across
 // ticks and updated by rank-one deletions/appends on working-set changes.
 //
-// Default weights (one rule for every road and actuator setting): q = 1e4 on every state
-// and r_move = 1e-2 on every input put the nominal bandwidth (q b² / (r Ts²))^¼ of one
-// difference (b = √2/J_w, two opposed brakes) at 52 rad/s without actuator dynamics; the
-// horizon's model of the dead time and lag then slows it to what the actuators allow.
+// Default weights (one rule for every road and actuator setting): q = 1e4 on every
+// difference and r_move = 1e-2 on every input put the nominal bandwidth (q b² / (r Ts²))^¼
+// of one difference (b = √2/J_w, two opposed brakes) at 52 rad/s without actuator
+// dynamics; the horizon's model of the dead time and lag then slows it to what the
+// actuators allow. The average gets 10⁻³ of that (q1 = 10), the thesis's priority of the
+// synchronized difference over the average (Table 4.3, Q_SMC = diag(1, 10³, 1)): the
+// average's reference (1 + κ_ref) v̂/r is a wish the saturated engine often cannot meet on
+// low µ (2-4 rad/s short in the robustness campaign), and with equal weights the MPC kept
+// the brakes off the differences to spare the average, leaving the primary difference at
+// 0.2-0.6 rad/s instead of 0.85 (the lower window edge) so its lock rarely held the window
+// for the clutch's engagement time. Measured on the campaign (robustness.hpp), activated
+// runs synchronized, default / slow / random brakes: q1 = 1e4: 13/18, 18/20, 31/59;
+// q1 = 10: 18/18, 19/20, 53/59.
 // Horizon 20 ticks = 0.2 s, twice the slowest brake setting of the issue (30 + 60 ms) plus
 // Ts; blocks 1 + 3 + 16. ε = 1e-6: holding 5 kN m costs a standing error below 1e-3 rad/s.
 

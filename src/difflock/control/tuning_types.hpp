@@ -197,7 +197,7 @@ struct AllocTuning {
 
 /// Horizon MPC on the model with the actuator dynamics (mpc_act.hpp).
 struct MpcActTuning {
-  std::array<double, 3> q{1e4, 1e4, 1e4};                      ///< q1 avg, q2 primary, q3 secondary
+  std::array<double, 3> q{10.0, 1e4, 1e4};  ///< q1 avg, q2 primary, q3 secondary (mpc_act.hpp)
   std::array<double, 5> r_move{1e-2, 1e-2, 1e-2, 1e-2, 1e-2};  ///< on request moves ΔU
   double effort_eps = 1e-6;             ///< ε on ‖U‖² (least effort, uniqueness)
   int horizon = 20;                     ///< prediction horizon, ECU ticks
