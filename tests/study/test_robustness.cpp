@@ -14,6 +14,8 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "difflock/sim/sim_config.hpp"
 #include "difflock/study/robustness.hpp"
@@ -82,6 +84,18 @@ TEST(Robustness, PlanCoversEveryControllerWithPairedSamples) {
     EXPECT_TRUE(names.count(c) && names.count(c + "+driver")) << c;
   }
   EXPECT_TRUE(names.count("smc:thesis") && names.count("smc:thesis+driver"));
+  // The estimator options of issue 16 item 2, on every controller beyond the thesis only.
+  for (const auto& v : variants) {
+    const bool thesis = std::find(def.controllers.begin(), def.controllers.end(), v.controller) !=
+                        def.controllers.end();
+    for (const auto& [suffix, o] : rob.estimator_variants) {
+      EXPECT_EQ(names.count(v.controller + suffix), thesis ? 0U : 1U) << v.controller << suffix;
+    }
+  }
+  const auto est = as_map(std::find_if(variants.begin(), variants.end(), [](const auto& v) {
+                            return v.name == "mpc_act+est";
+                          })->overrides);
+  EXPECT_EQ(est.at("estimator.force_model"), "integrated_random_walk");
   const auto thesis = as_map(std::find_if(variants.begin(), variants.end(), [](const auto& v) {
                                return v.name == "lqr:thesis";
                              })->overrides);
@@ -187,5 +201,24 @@ TEST(Robustness, SummaryCountsSuccessesAmongActivatedRuns) {
             std::string::npos)
       << line;
   EXPECT_TRUE(fs::exists(out / "robustness/report.md"));
+  // by_road.csv splits every class x variant row by road: the roads' counts add up to it.
+  const std::string by_road = read(out / "robustness/by_road.csv");
+  std::size_t runs = 0, activated = 0, synchronized = 0;
+  std::istringstream lines(by_road);
+  std::string l;
+  std::getline(lines, l);  // header
+  while (std::getline(lines, l)) {
+    std::vector<std::string> f;
+    std::stringstream cells(l);
+    for (std::string c; std::getline(cells, c, ',') && f.size() < 7;)
+      f.push_back(c);
+    if (f[1] != plan.parts[0].dir.substr(std::string("robustness/default/").size())) continue;
+    runs += std::stoul(f[4]);
+    activated += std::stoul(f[5]);
+    synchronized += std::stoul(f[6]);
+  }
+  EXPECT_EQ(runs, 5U);
+  EXPECT_EQ(activated, 4U);
+  EXPECT_EQ(synchronized, 3U);
   fs::remove_all(out);
 }

@@ -93,10 +93,22 @@ struct Tally {
   std::map<std::string, std::size_t> failures;
 };
 
+/// The road class of a campaign run: "gravel", "patch" (a short low-µ patch, a friction
+/// map) or "split-mu".
+std::string road_of(const RunSpec& spec) {
+  if (spec.scenario == "gravel") return "gravel";
+  for (const auto& o : spec.overrides)
+    if (o.key == "road.type" && o.value == "map") return "patch";
+  return "split-mu";
+}
+
+/// Counts of runs first..first+count of `metrics`; with `plan` and `road`, only the runs on
+/// that road class.
 Tally tally(const std::vector<nlohmann::json>& metrics, std::size_t first, std::size_t count,
-            double t_limit_s) {
+            double t_limit_s, const StudyPlan* plan = nullptr, const std::string& road = {}) {
   Tally t;
   for (std::size_t k = first; k < first + count; ++k) {
+    if (plan != nullptr && road_of(plan->specs[k]) != road) continue;
     const auto& m = metrics[k];
     ++t.runs;
     const std::string failure =
@@ -166,6 +178,8 @@ std::vector<RobustnessVariant> robustness_variants(const StudyDefinition& def,
     };
     if (!thesis) {
       add(c, {});  // a controller beyond the thesis: its library defaults
+      for (const auto& [suffix, o] : rob.estimator_variants)
+        out.push_back({c + suffix, c, o});
       continue;
     }
     const auto study = expand_grid(study_grid(GridKind::rescaled, c));
@@ -356,7 +370,10 @@ nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, co
     j["driver_supervision"][o.key] = o.value;
 
   std::ostringstream csv;
+  std::ostringstream road_csv;
   std::ostringstream md;
+  road_csv << "class,variant,controller,road,runs,activated,synchronized,released,success_rate,"
+              "ci_lo,ci_hi,within_limit_rate,median_t_sync_s,median_v_loss_mps,failures\n";
   csv << "class,variant,controller,runs,activated,synchronized,released,success_rate,ci_lo,ci_hi,"
          "resolved_rate,within_limit_rate,median_t_sync_s,median_v_loss_mps,failures\n";
   md << "# Robustness campaign (issue 16)\n\n"
@@ -372,6 +389,7 @@ nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, co
     md << " `" << o.key << "=" << o.value << "`";
   md << ".\n";
   const auto variants = robustness_variants(plan.definition, rob);
+  std::ostringstream gravel_md;
   for (const auto& cls : rob.classes) {
     md << "\n## Brakes: " << cls.name;
     if (cls.random)
@@ -412,10 +430,44 @@ nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, co
            << fixed(ts, 2) << " | " << fixed(vl, 3) << " | " << fails << " |\n";
         rows.push_back(
             {{"variant", v.name}, {"activated", t.activated}, {"synchronized", t.synchronized}});
+        for (const char* road : {"gravel", "split-mu", "patch"}) {
+          const Tally r = tally(metrics, p.first, p.count, rob.t_sync_limit_s, &plan, road);
+          const double act_r = static_cast<double>(r.activated);
+          const Interval ci_r = wilson_interval(r.synchronized, r.activated);
+          const double ts_r = median(r.t_sync);
+          const double vl_r = median(r.v_loss);
+          road_csv << cls.name << "," << v.name << "," << v.controller << "," << road << ","
+                   << r.runs << "," << r.activated << "," << r.synchronized << "," << r.released
+                   << ","
+                   << format_double(r.activated ? static_cast<double>(r.synchronized) / act_r
+                                                : std::nan(""))
+                   << "," << format_double(ci_r.lo) << "," << format_double(ci_r.hi) << ","
+                   << format_double(r.activated ? static_cast<double>(r.within) / act_r
+                                                : std::nan(""))
+                   << "," << (std::isfinite(ts_r) ? format_double(ts_r) : "") << ","
+                   << (std::isfinite(vl_r) ? format_double(vl_r) : "") << ",\"" << failures_text(r)
+                   << "\"\n";
+          if (std::string(road) == "gravel") {
+            gravel_md << "| " << cls.name << " | " << v.name << " | " << r.activated << " | "
+                      << r.synchronized << " | "
+                      << fixed(r.activated ? static_cast<double>(r.synchronized) / act_r
+                                           : std::nan(""),
+                               3)
+                      << " [" << fixed(ci_r.lo, 3) << ", " << fixed(ci_r.hi, 3) << "] | "
+                      << fixed(ts_r, 2) << " | " << fixed(vl_r, 3) << " | " << failures_text(r)
+                      << " |\n";
+          }
+        }
       }
     }
     j["classes"][cls.name] = rows;
   }
+
+  md << "\n## Gravel runs only (issue 16's goals: >= 99 % with the default brakes, >= 95 % "
+        "with the slow ones)\n\n"
+     << "| brakes | variant | activated | synchronized | success [95 % CI] | median t_sync (s) | "
+        "median v_loss (m/s) | failures |\n|---|---|---|---|---|---|---|---|\n"
+     << gravel_md.str();
 
   // Authority map.
   std::ostringstream acsv;
@@ -482,6 +534,7 @@ nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, co
   }
   j["authority"] = cells;
   write_file_atomically(dir / "summary.csv", csv.str());
+  write_file_atomically(dir / "by_road.csv", road_csv.str());
   write_file_atomically(dir / "authority.csv", acsv.str());
   write_file_atomically(dir / "report.md", md.str());
   return j;

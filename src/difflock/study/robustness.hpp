@@ -19,7 +19,11 @@
 // Variants per controller: "<c>" (the study's tuning: the rescaled grid's centre, library
 // defaults) and "<c>+driver" (with the driver supervision of supervisor.*); the thesis
 // controllers also "<c>:thesis" and "<c>:thesis+driver" (the printed grid's centre and
-// the reproduction profile, StudyDefinition::reproduction_overrides).
+// the reproduction profile, StudyDefinition::reproduction_overrides); the controllers
+// beyond the thesis also one variant per estimator option of issue 16 item 2
+// (RobustnessDefinition::estimator_variants: "<c>+est" the force-rate states,
+// "<c>+est_brakes" the brakes through the nominal actuator), so the campaign measures
+// what the lower-lag estimator does in the loop.
 // A run succeeds when it synchronized; rates are over the runs that activated, with a
 // 95 % Wilson score interval. spin_gone endings (released, not a failure of the truck)
 // are counted apart and are not successes.
@@ -34,6 +38,9 @@
 //   robustness/<class>/<variant>/runs.csv|pareto.csv
 //   robustness/authority/runs.csv|pareto.csv      all cells, brake keys as columns
 //   robustness/summary.csv                        per class and variant (below)
+//   robustness/by_road.csv                        the same per class, variant and road
+//                                                 (gravel, split-mu, patch: issue 16's
+//                                                 goals are stated on gravel)
 //   robustness/authority.csv                      per cell
 //   robustness/report.md                          both tables
 // and "robustness" in study.json (definitions, the best variant, wall times).
@@ -72,6 +79,11 @@ struct RobustnessDefinition {
   Overrides driver_supervision{{"supervisor.spin_gone_time_s", "1"},
                                {"supervisor.driver_speed_bound_mps", "0.5"},
                                {"supervisor.window_entry_faults", "true"}};
+  /// Estimator options (estimation/tire_force_kf.hpp), each a campaign variant of every
+  /// controller beyond the thesis: suffix and overrides.
+  std::vector<std::pair<std::string, Overrides>> estimator_variants{
+      {"+est", {{"estimator.force_model", "integrated_random_walk"}}},
+      {"+est_brakes", {{"estimator.brake_input", "actuator_model"}}}};
   std::vector<double> patch_lengths_m{5.0, 10.0, 20.0};
   // Authority map.
   std::vector<double> dead_time_s{0.0, 0.01, 0.02, 0.03, 0.04, 0.05};
@@ -86,7 +98,7 @@ struct RobustnessDefinition {
 };
 
 struct RobustnessVariant {
-  std::string name;        ///< "smc", "smc+driver", "smc:thesis", "smc:thesis+driver"
+  std::string name;        ///< "smc", "smc+driver", "smc:thesis", "smc:thesis+driver", "alloc+est"
   std::string controller;  ///< value of --controller
   Overrides overrides;     ///< tuning and profile
 };
