@@ -340,6 +340,7 @@ TEST(SupervisorInvariants, LockRequestOnlyInsideTheWindow) {
   std::mt19937_64 rng(4242);
   std::normal_distribution<double> normal(0.0, 1.0);
   long requested_open = 0;
+  long released = 0;
   for (int c = 0; c < kConfigs; ++c) {
     SupervisorConfig cfg;
     cfg.omega_lb_radps = uniform(rng, 0.0, 1.0);
@@ -348,12 +349,19 @@ TEST(SupervisorInvariants, LockRequestOnlyInsideTheWindow) {
     cfg.omega_controller_radps = cfg.omega_ub_radps + uniform(rng, 0.1, 5.0);
     cfg.policy = c % 2 == 0 ? RefSidePolicy::keep_sign : RefSidePolicy::yaw_cancel;
     cfg.timeout_s = uniform(rng, 0.5, 5.0);
+    // Half the configurations with issue 16's driver supervision: a spin_gone release
+    // re-arms (inactive again, then a new synchronization) and must never leave a request.
+    if (c % 4 >= 2) {
+      cfg.spin_gone_time_s = uniform(rng, 0.02, 0.3);
+      cfg.window_entry_faults = c % 8 >= 4;
+    }
     Supervisor sup(cfg, 0.5);
     SupervisorInput in;
     SupervisorOutput out;
     const double v = uniform(rng, 2.0, 20.0);
     for (int k = 0; k < kTicks; ++k) {
-      if (uniform(rng, 0.0, 1.0) < 0.01) sup.reset();
+      const bool reset_now = uniform(rng, 0.0, 1.0) < 0.01;
+      if (reset_now) sup.reset();
       in.t_s = 0.01 * k;
       for (double& w : in.wheel_speed_radps)
         w = v / 0.5 + 3.0 * std::abs(normal(rng)) * (uniform(rng, 0.0, 1.0) < 0.5 ? 1.0 : -0.3);
@@ -367,11 +375,27 @@ TEST(SupervisorInvariants, LockRequestOnlyInsideTheWindow) {
       in.est_accel_mps2 = normal(rng);
       for (int d = 0; d < kDifferentials; ++d) {
         const auto i = static_cast<std::size_t>(d);
-        if (out.lock_request[i] && uniform(rng, 0.0, 1.0) < 0.2) in.lock_engaged[i] = true;
+        const bool quiet = cfg.spin_gone_time_s > 0.0 && (k / 150) % 2 == 1;
+        if (out.lock_request[i] && !quiet && uniform(rng, 0.0, 1.0) < 0.2)
+          in.lock_engaged[i] = true;
         if (out.phase == Phase::inactive && uniform(rng, 0.0, 1.0) < 0.05)
           in.lock_engaged[i] = false;
       }
+      for (double& b : in.brake_command_Nm)
+        b = uniform(rng, 0.0, 1.0) < 0.5 ? 0.0 : uniform(rng, 0.0, 5000.0);
+      // With the driver supervision, every other 1.5 s the spin-out is gone (the wheels
+      // together, brakes released), so releases and re-activations both happen.
+      if (cfg.spin_gone_time_s > 0.0 && (k / 150) % 2 == 1) {
+        for (double& w : in.wheel_speed_radps)
+          w = v / 0.5 + 0.01 * normal(rng);
+        in.brake_command_Nm = {};
+      }
+      const bool was_controlling = out.controlling;
       sup.step(in, out);
+      if (was_controlling && !reset_now && out.phase == Phase::inactive) {
+        ++released;
+        ASSERT_EQ(out.abort_reason, AbortReason::spin_gone) << "config " << c << " tick " << k;
+      }
       for (int d = 0; d < kDifferentials; ++d) {
         const auto i = static_cast<std::size_t>(d);
         if (!out.lock_request[i] || in.lock_engaged[i]) continue;
@@ -384,4 +408,5 @@ TEST(SupervisorInvariants, LockRequestOnlyInsideTheWindow) {
     }
   }
   EXPECT_GT(requested_open, 500);  // requests do happen, so the property is exercised
+  EXPECT_GT(released, 5);          // and so do re-armed releases
 }
