@@ -131,6 +131,19 @@ def write_synthetic_study(root: Path, mpc_fastest: bool = True) -> Path:
                         "within_limit_rate": 0.3, "median_t_sync_s": 2.0 + j,
                         "median_v_loss_mps": 0.1 * j, "failures": "aborted:timeout 2"})
     _write_runs(root / "robustness" / "summary.csv", rob)
+    by_road = []
+    for r in rob:
+        for road, share in (("gravel", 2), ("split-mu", 1), ("patch", 0)):
+            act = r["activated"] * share // 3
+            syn = min(act, r["synchronized"] * share // 3)
+            by_road.append({**{k: r[k] for k in ("class", "variant", "controller")},
+                            "road": road, "runs": r["runs"] * share // 3, "activated": act,
+                            "synchronized": syn, "released": 0,
+                            "success_rate": syn / act if act else "",
+                            "ci_lo": 0.5, "ci_hi": 1.0, "within_limit_rate": 0.3,
+                            "median_t_sync_s": 2.0, "median_v_loss_mps": 0.1,
+                            "failures": "aborted:timeout 1"})
+    _write_runs(root / "robustness" / "by_road.csv", by_road)
     cells = []
     for dead in (0.0, 0.02, 0.05):
         for lag in (0.01, 0.06, 0.15):

@@ -89,6 +89,9 @@ class ReportTest(unittest.TestCase):
             self.assertTrue(f.quote, f.claim)  # every rule quotes the thesis
         text = self.html.read_text()
         self.assertIn("Departures from the thesis", text)
+        # Issue 16's campaign: its table, the gravel-only table of the goals, the figure.
+        self.assertIn("<h2>Robustness campaign</h2>", text)
+        self.assertIn("<h3>Gravel runs", text)
 
     def test_verdict_can_fail(self):
         with tempfile.TemporaryDirectory() as d:

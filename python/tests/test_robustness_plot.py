@@ -32,6 +32,29 @@ def _authority() -> str:
     return "\n".join(lines) + "\n"
 
 
+BY_ROAD = """class,variant,controller,road,runs,activated,synchronized,released,success_rate,ci_lo,ci_hi,within_limit_rate,median_t_sync_s,median_v_loss_mps,failures
+default,smc,smc,gravel,20,18,17,0,0.944,0.742,0.990,0.5,1.2,0.3,"timeout 1"
+default,smc,smc,patch,10,9,9,0,1,0.701,1,0.5,1.2,0.3,""
+slow,smc,smc,gravel,20,15,12,0,0.8,0.548,0.930,0.4,1.5,,"stopped 3"
+random,smc,smc,gravel,50,40,30,0,0.75,0.6,0.86,0.4,1.5,0.4,"stopped 10"
+"""
+
+
+class GravelTable(unittest.TestCase):
+    def test_lists_the_gravel_rows_of_the_default_and_slow_brakes_only(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            study = Path(tmp)
+            self.assertEqual(robustness.gravel_table_html(study), "")  # no campaign: nothing
+            (study / "robustness").mkdir()
+            (study / "robustness" / "by_road.csv").write_text(BY_ROAD)
+            table = robustness.gravel_table_html(study)
+            self.assertEqual(table.count("<tr>"), 3)  # header, default and slow gravel
+            self.assertIn("0.944 [0.742, 0.990]", table)
+            self.assertIn("<td>-</td>", table)  # an empty median stays visibly empty
+            self.assertNotIn("stopped 10", table)  # the random class is left out
+            self.assertNotIn("patch", table)
+
+
 class RobustnessFigures(unittest.TestCase):
     def test_writes_both_figures(self):
         with tempfile.TemporaryDirectory() as tmp:

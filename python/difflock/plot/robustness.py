@@ -109,6 +109,36 @@ def authority_figure(authority_csv: Path, out: Path) -> Path:
     return C.save(fig, out, tight=False)
 
 
+def gravel_table_html(study: Path) -> str:
+    """The campaign's gravel runs only (robustness/by_road.csv), default and slow brakes:
+    issue 16's goals are stated on them. '' when the study has no by_road.csv."""
+    import html
+
+    src = Path(study) / "robustness" / "by_road.csv"
+    if not src.is_file():
+        return ""
+
+    def num(text: str, fmt: str) -> str:
+        value = _num(text)
+        return "-" if value != value else format(value, fmt)
+
+    out = ["<h3>Gravel runs (issue 16's goals: &ge; 99 % of activated runs with the default "
+           "brakes, &ge; 95 % with the slow ones)</h3><table><tr><th>brakes</th><th>variant</th>"
+           "<th>activated</th><th>synchronized</th><th>success [95 % CI]</th>"
+           "<th>median t_sync (s)</th><th>median v_loss (m/s)</th><th>failures</th></tr>"]
+    for r in _rows(src):
+        if r["road"] != "gravel" or r["class"] not in ("default", "slow"):
+            continue
+        out.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in (
+            r["class"], r["variant"], r["activated"], r["synchronized"],
+            f"{num(r['success_rate'], '.3f')} [{num(r['ci_lo'], '.3f')}, "
+            f"{num(r['ci_hi'], '.3f')}]",
+            num(r["median_t_sync_s"], ".2f"), num(r["median_v_loss_mps"], ".3f"),
+            r["failures"])) + "</tr>")
+    out.append("</table>")
+    return "".join(out)
+
+
 def robustness_figures(study: Path, out_dir: Path) -> list[Path]:
     """Both figures of `study`/robustness into `out_dir`; [] when the study has none."""
     study, out_dir = Path(study), Path(out_dir)
