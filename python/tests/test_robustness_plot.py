@@ -55,6 +55,27 @@ class GravelTable(unittest.TestCase):
             self.assertNotIn("patch", table)
 
 
+GOALS = """class,variant,controller,role,runs,activated,synchronized,success_rate,ci_lo,ci_hi,goal_rate,meets,meets_with_ci,median_t_sync_s,median_v_loss_mps,max_overspeed_mps,failures
+default,mpc_act,mpc_act,best_new,150,121,120,0.9917,0.9547,0.9985,0.99,true,false,1.6,0.378,0.69,"road_end 1"
+slow,lqr+driver,lqr,best_thesis,150,118,100,0.8475,0.7717,0.9013,0.95,false,false,4.35,-0.065,0.43,"stopped 3"
+"""
+
+
+class GoalsTable(unittest.TestCase):
+    def test_lists_every_row_with_its_verdict(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            study = Path(tmp)
+            self.assertEqual(robustness.goals_table_html(study), "")  # no goal check: nothing
+            (study / "robustness").mkdir()
+            (study / "robustness" / "goals.csv").write_text(GOALS)
+            table = robustness.goals_table_html(study)
+            self.assertEqual(table.count("<tr>"), 3)  # header and both rows
+            self.assertIn("0.992 [0.955, 0.999]", table)
+            self.assertIn("<td>yes</td>", table)  # the rate meets 0.99, its lower bound not
+            self.assertIn("<td>no</td>", table)
+            self.assertIn("<td>best_thesis</td>", table)
+
+
 class RobustnessFigures(unittest.TestCase):
     def test_writes_both_figures(self):
         with tempfile.TemporaryDirectory() as tmp:

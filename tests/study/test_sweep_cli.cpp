@@ -252,7 +252,10 @@ TEST(StudyCli, WholeStudyWritesEveryPartAndTheReport) {
   const std::size_t campaign = difflock::study::robustness_variants(def, rob).size() * samples;
   const std::size_t authority = rob.dead_time_s.size() * rob.lag_s.size() *
                                 rob.rate_limit_Nm_per_s.size() * rob.authority_runs;
-  EXPECT_EQ(manifest["runs"], 1877 + 3500 + 1500 + 2250 + campaign + authority);
+  // The goal check: the best new and the best thesis variant on goal_runs gravel samples of
+  // each fixed-brake class with a goal.
+  const std::size_t goals = rob.goal_rates.size() * 2U * rob.goal_runs;
+  EXPECT_EQ(manifest["runs"], 1877 + 3500 + 1500 + 2250 + campaign + authority + goals);
   std::printf("study: %s s simulation wall, %s runs/s\n",
               manifest["simulation_wall_s"].dump().c_str(), manifest["runs_per_s"].dump().c_str());
   for (const char* road : {"split_mu", "gravel"}) {

@@ -6,6 +6,7 @@
 // closed-form fixture (the simulator is tested elsewhere), so this runs in milliseconds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -84,13 +85,17 @@ TEST_F(WholeStudyTest, StagesPlanWhatTheExplicitCallsPlan) {
   EXPECT_EQ(whole.best().name, best.name);
   const std::size_t first = plan.specs.size();
   ds::append_authority_map(plan, dir_, rob, best);
+  const ds::GoalVariants goals = ds::goal_variants(plan, m1, rob);
+  ds::append_goal_check(plan, dir_, rob, goals);
   ASSERT_EQ(whole.stage(), 1U);
   ASSERT_GT(whole.pending().size(), 0U);
   ASSERT_EQ(whole.pending().size(), plan.specs.size() - first);
   for (std::size_t i = 0; i < whole.pending().size(); ++i) {
     EXPECT_EQ(whole.pending()[i].label, plan.specs[first + i].label) << i;
-    EXPECT_NE(whole.pending()[i].label.find("authority"), std::string::npos)
-        << whole.pending()[i].label;
+    const std::string& label = whole.pending()[i].label;
+    EXPECT_TRUE(label.starts_with("robustness/authority/") ||
+                label.starts_with("robustness/goals/"))
+        << label;
   }
   whole.submit(fixture_metrics(first, whole.pending().size()), 0.5);
   EXPECT_TRUE(whole.done());
@@ -106,8 +111,9 @@ TEST_F(WholeStudyTest, WritesRobustnessAndTheStageWallTimes) {
       fixture_metrics(whole.plan().specs.size() - whole.pending().size(), whole.pending().size()),
       1.0);
   whole.write_outputs({{"jobs", 2}});
-  for (const char* f : {"study.json", "robustness/summary.csv", "robustness/authority.csv",
-                        "robustness/report.md", "sweeps/gravel/mpc/runs.csv"}) {
+  for (const char* f :
+       {"study.json", "robustness/summary.csv", "robustness/authority.csv", "robustness/goals.csv",
+        "robustness/report.md", "sweeps/gravel/mpc/runs.csv"}) {
     EXPECT_TRUE(fs::is_regular_file(dir_ / f)) << f;
   }
   // The campaign's road maps live in the (staging) directory; runs.csv names them relative
@@ -138,4 +144,51 @@ TEST_F(WholeStudyTest, ProtocolErrorsThrow) {
   EXPECT_THROW(whole.write_outputs({}), std::invalid_argument);  // stage 2 pending
   whole.submit(fixture_metrics(0, whole.pending().size()), 1.0);
   EXPECT_THROW(whole.submit({}, 1.0), std::invalid_argument);  // after the last stage
+}
+
+// The goal check: the best variant beyond the thesis and the best thesis variant, on the same
+// gravel-only samples, goal_runs per fixed-brake class with a goal; goals.csv has one row
+// per class and variant with the goal rate and its verdict.
+TEST_F(WholeStudyTest, GoalCheckRunsBothBestVariantsOnTheSameGravelSamples) {
+  ds::RobustnessDefinition rob = small_campaign();
+  rob.goal_runs = 7;
+  ds::StudyPlan plan;
+  ds::append_robustness_campaign(plan, dir_, rob);
+  const auto metrics = fixture_metrics(0, plan.specs.size());
+  const ds::GoalVariants g = ds::goal_variants(plan, metrics, rob);
+  const auto& thesis = plan.definition.controllers;
+  EXPECT_EQ(std::count(thesis.begin(), thesis.end(), g.best_new.controller), 0) << g.best_new.name;
+  EXPECT_EQ(std::count(thesis.begin(), thesis.end(), g.best_thesis.controller), 1)
+      << g.best_thesis.name;
+  const std::size_t first = plan.specs.size();
+  ds::append_goal_check(plan, dir_, rob, g);
+  ASSERT_EQ(plan.specs.size() - first, rob.goal_rates.size() * 2U * rob.goal_runs);
+  for (std::size_t c = 0; c < rob.goal_rates.size(); ++c) {
+    for (std::size_t i = 0; i < rob.goal_runs; ++i) {
+      const auto& a = plan.specs[first + (2 * c) * rob.goal_runs + i];
+      const auto& b = plan.specs[first + (2 * c + 1) * rob.goal_runs + i];
+      EXPECT_EQ(a.scenario, "gravel");
+      EXPECT_EQ(a.controller, g.best_new.controller);
+      EXPECT_EQ(b.controller, g.best_thesis.controller);
+      for (const char* key : {"road.gravel_seed_left", "scenario.entry_speed_kmh", "truck.mass_kg",
+                              "truck.brake_lag_s"}) {
+        std::string va, vb;
+        for (const auto& o : a.overrides)
+          if (o.key == key) va = o.value;
+        for (const auto& o : b.overrides)
+          if (o.key == key) vb = o.value;
+        EXPECT_FALSE(va.empty()) << key;
+        EXPECT_EQ(va, vb) << key;  // paired samples
+      }
+    }
+  }
+  auto all = fixture_metrics(0, plan.specs.size());
+  ds::write_robustness_outputs(dir_, plan, all, rob, g.best_new);
+  const std::string csv = read(dir_ / "robustness/goals.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2 * 2);
+  EXPECT_NE(csv.find("default," + g.best_new.name + "," + g.best_new.controller + ",best_new,7,"),
+            std::string::npos)
+      << csv;
+  EXPECT_NE(csv.find(",0.99,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("slow," + g.best_thesis.name), std::string::npos) << csv;
 }

@@ -272,9 +272,10 @@ def _robustness_html(study: Path) -> str:
             num(r["median_t_sync_s"], ".2f"), num(r["median_v_loss_mps"], ".3f"),
             r["failures"])) + "</tr>")
     out.append("</table>")
-    from .robustness import gravel_table_html
+    from .robustness import goals_table_html, gravel_table_html
 
     out.append(gravel_table_html(study))
+    out.append(goals_table_html(study))
     return "".join(out)
 
 

@@ -139,6 +139,39 @@ def gravel_table_html(study: Path) -> str:
     return "".join(out)
 
 
+def goals_table_html(study: Path) -> str:
+    """The goal check (robustness/goals.csv): the campaign's best variant beyond the thesis
+    and best thesis variant on further gravel samples, against issue 16's goal rates. ''
+    when the study has no goals.csv or it has no rows."""
+    import html
+
+    src = Path(study) / "robustness" / "goals.csv"
+    rows = _rows(src) if src.is_file() else []
+    if not rows:
+        return ""
+
+    def num(text: str, fmt: str) -> str:
+        value = _num(text)
+        return "-" if value != value else format(value, fmt)
+
+    out = ["<h3>Goal check (gravel only; `yes (CI)`: the Wilson lower bound reaches the goal)"
+           "</h3><table><tr><th>brakes</th><th>variant</th><th>role</th><th>activated</th>"
+           "<th>synchronized</th><th>success [95 % CI]</th><th>goal</th><th>meets</th>"
+           "<th>median t_sync (s)</th><th>median v_loss (m/s)</th><th>failures</th></tr>"]
+    for r in rows:
+        meets = ("yes (CI)" if r["meets_with_ci"] == "true"
+                 else "yes" if r["meets"] == "true" else "no")
+        out.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in (
+            r["class"], r["variant"], r["role"], r["activated"], r["synchronized"],
+            f"{num(r['success_rate'], '.3f')} [{num(r['ci_lo'], '.3f')}, "
+            f"{num(r['ci_hi'], '.3f')}]",
+            num(r["goal_rate"], ".2f"), meets,
+            num(r["median_t_sync_s"], ".2f"), num(r["median_v_loss_mps"], ".3f"),
+            r["failures"])) + "</tr>")
+    out.append("</table>")
+    return "".join(out)
+
+
 def robustness_figures(study: Path, out_dir: Path) -> list[Path]:
     """Both figures of `study`/robustness into `out_dir`; [] when the study has none."""
     study, out_dir = Path(study), Path(out_dir)

@@ -354,6 +354,74 @@ void append_authority_map(StudyPlan& plan, const std::filesystem::path& out_dir,
   plan.parts.back().count = plan.specs.size() - plan.parts.back().first;
 }
 
+GoalVariants goal_variants(const StudyPlan& plan, const std::vector<nlohmann::json>& metrics,
+                           const RobustnessDefinition& rob) {
+  const auto variants = robustness_variants(plan.definition, rob);
+  const auto& thesis = plan.definition.controllers;
+  struct Score {
+    double rate = -1.0;
+    double v_loss = 1e300;
+  };
+  GoalVariants g{variants.front(), variants.front()};
+  Score best_new, best_thesis;
+  for (const auto& v : variants) {
+    std::size_t act = 0, sync = 0;
+    std::vector<double> v_loss;
+    for (const auto& [cls, rate] : rob.goal_rates) {
+      for (const auto& p : plan.parts) {
+        if (p.dir != kCampaign + cls + "/" + v.name) continue;
+        const Tally t = tally(metrics, p.first, p.count, rob.t_sync_limit_s, &plan, "gravel");
+        act += t.activated;
+        sync += t.synchronized;
+        v_loss.insert(v_loss.end(), t.v_loss.begin(), t.v_loss.end());
+      }
+    }
+    const Score s{act ? static_cast<double>(sync) / static_cast<double>(act) : 0.0,
+                  v_loss.empty() ? 1e300 : median(v_loss)};
+    const bool is_thesis = std::find(thesis.begin(), thesis.end(), v.controller) != thesis.end();
+    Score& best = is_thesis ? best_thesis : best_new;
+    if (s.rate > best.rate || (s.rate == best.rate && s.v_loss < best.v_loss)) {
+      best = s;
+      (is_thesis ? g.best_thesis : g.best_new) = v;
+    }
+  }
+  return g;
+}
+
+void append_goal_check(StudyPlan& plan, const std::filesystem::path& out_dir,
+                       const RobustnessDefinition& rob, const GoalVariants& goals) {
+  for (const auto& [cls_name, rate] : rob.goal_rates) {
+    const BrakeClass* cls = nullptr;
+    for (const auto& c : rob.classes)
+      if (c.name == cls_name && !c.random) cls = &c;
+    if (cls == nullptr) continue;
+    // Gravel samples only: draw from the goal stream until goal_runs of them are gravel.
+    std::vector<Overrides> samples;
+    for (std::size_t i = 0; samples.size() < rob.goal_runs; ++i) {
+      std::string scenario;
+      Overrides o = robustness_sample(out_dir, rob, "goals/" + cls->name, *cls, i, scenario);
+      if (scenario == "gravel") samples.push_back(std::move(o));
+    }
+    for (const RobustnessVariant* v : {&goals.best_new, &goals.best_thesis}) {
+      plan.parts.push_back(
+          {kCampaign + "goals/" + cls->name + "/" + v->name, plan.specs.size(), 0, true});
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        Overrides o = samples[i];
+        for (const auto& x : v->overrides)
+          set_override(o, x.key, x.value);
+        char idx[32];
+        std::snprintf(idx, sizeof idx, "%03zu", i);
+        plan.specs.push_back({"robustness/goals/" + cls->name + "/" + v->name + "/" + idx,
+                              "gravel",
+                              v->controller,
+                              std::move(o),
+                              {}});
+      }
+      plan.parts.back().count = plan.specs.size() - plan.parts.back().first;
+    }
+  }
+}
+
 nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, const StudyPlan& plan,
                                         const std::vector<nlohmann::json>& metrics,
                                         const RobustnessDefinition& rob,
@@ -533,6 +601,76 @@ nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, co
     }
   }
   j["authority"] = cells;
+
+  // Goal check.
+  std::ostringstream gcsv;
+  gcsv << "class,variant,controller,role,runs,activated,synchronized,success_rate,ci_lo,ci_hi,"
+          "goal_rate,meets,meets_with_ci,median_t_sync_s,median_v_loss_mps,"
+          "max_overspeed_mps,failures\n";
+  nlohmann::json goal_rows = nlohmann::json::array();
+  std::ostringstream goal_md;
+  const auto& thesis = plan.definition.controllers;
+  for (const auto& p : plan.parts) {
+    const std::string prefix = kCampaign + "goals/";
+    if (p.dir.rfind(prefix, 0) != 0 || p.count == 0) continue;
+    const std::string rest = p.dir.substr(prefix.size());
+    const std::string cls = rest.substr(0, rest.find('/'));
+    const std::string variant = rest.substr(rest.find('/') + 1);
+    const std::string& controller = plan.specs[p.first].controller;
+    const bool is_thesis = std::find(thesis.begin(), thesis.end(), controller) != thesis.end();
+    double goal = std::nan("");
+    for (const auto& [c, r] : rob.goal_rates)
+      if (c == cls) goal = r;
+    const Tally t = tally(metrics, p.first, p.count, rob.t_sync_limit_s);
+    const double rate = t.activated
+                            ? static_cast<double>(t.synchronized) / static_cast<double>(t.activated)
+                            : std::nan("");
+    const Interval ci = wilson_interval(t.synchronized, t.activated);
+    const bool meets = std::isfinite(rate) && rate >= goal;
+    const bool meets_ci = ci.lo >= goal;
+    double overspeed = -1e300;
+    for (std::size_t k = p.first; k < p.first + p.count; ++k)
+      if (is_number(metrics[k], "overspeed_max_mps"))
+        overspeed = std::max(overspeed, metrics[k]["overspeed_max_mps"].get<double>());
+    const double ts = median(t.t_sync);
+    const double vl = median(t.v_loss);
+    gcsv << cls << "," << variant << "," << controller << ","
+         << (is_thesis ? "best_thesis" : "best_new") << "," << t.runs << "," << t.activated << ","
+         << t.synchronized << "," << format_double(rate) << "," << format_double(ci.lo) << ","
+         << format_double(ci.hi) << "," << format_double(goal) << "," << (meets ? "true" : "false")
+         << "," << (meets_ci ? "true" : "false") << ","
+         << (std::isfinite(ts) ? format_double(ts) : "") << ","
+         << (std::isfinite(vl) ? format_double(vl) : "") << ","
+         << (overspeed > -1e300 ? format_double(overspeed) : "") << ",\"" << failures_text(t)
+         << "\"\n";
+    goal_md << "| " << cls << " | " << variant << " | " << t.activated << " | " << t.synchronized
+            << " | " << fixed(rate, 3) << " [" << fixed(ci.lo, 3) << ", " << fixed(ci.hi, 3)
+            << "] | " << fixed(goal, 2) << " | "
+            << (meets_ci ? "yes (CI)"
+                : meets  ? "yes"
+                         : "no")
+            << " | " << fixed(ts, 2) << " | " << fixed(vl, 3) << " | " << failures_text(t)
+            << " |\n";
+    goal_rows.push_back({{"class", cls},
+                         {"variant", variant},
+                         {"role", is_thesis ? "best_thesis" : "best_new"},
+                         {"activated", t.activated},
+                         {"synchronized", t.synchronized},
+                         {"meets", meets}});
+  }
+  if (!goal_rows.empty()) {
+    md << "\n# Goal check (issue 16's goals, gravel only)\n\n"
+       << "The campaign's best variant beyond the thesis and best thesis variant (by their "
+       << "success among activated gravel runs of these brake classes), each on " << rob.goal_runs
+       << " further gravel samples per class (the same for both). `yes`: the "
+       << "rate reaches the goal; `yes (CI)`: its Wilson lower bound does too.\n\n"
+       << "| brakes | variant | activated | synchronized | success [95 % CI] | goal | meets | "
+          "median t_sync (s) | median v_loss (m/s) | failures |\n"
+          "|---|---|---|---|---|---|---|---|---|---|\n"
+       << goal_md.str();
+  }
+  j["goals"] = goal_rows;
+  write_file_atomically(dir / "goals.csv", gcsv.str());
   write_file_atomically(dir / "summary.csv", csv.str());
   write_file_atomically(dir / "by_road.csv", road_csv.str());
   write_file_atomically(dir / "authority.csv", acsv.str());

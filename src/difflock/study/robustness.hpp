@@ -42,7 +42,9 @@
 //                                                 (gravel, split-mu, patch: issue 16's
 //                                                 goals are stated on gravel)
 //   robustness/authority.csv                      per cell
-//   robustness/report.md                          both tables
+//   robustness/goals/<class>/<variant>/runs.csv   the goal check's runs (gravel only)
+//   robustness/goals.csv                          the goal check per class and variant
+//   robustness/report.md                          all tables
 // and "robustness" in study.json (definitions, the best variant, wall times).
 
 #include <cstdint>
@@ -92,6 +94,13 @@ struct RobustnessDefinition {
   std::size_t authority_runs = 30;  ///< samples per cell
   double t_sync_limit_s = 2.0;
   double required_rate = 0.95;
+  // Goal check (issue 16's goals are stated on gravel, where the campaign has only about a
+  // dozen activated runs per class and variant: too few for a Wilson bound to say anything
+  // about 95 %): the best new and the best thesis variant, by the campaign's gravel runs,
+  // each on `goal_runs` further gravel samples of every fixed-brake class with a goal.
+  std::size_t goal_runs = 150;
+  /// Issue 16's required success rate per brake class (default 99 %, 30 + 60 ms 95 %).
+  std::vector<std::pair<std::string, double>> goal_rates{{"default", 0.99}, {"slow", 0.95}};
   std::string dead_time_key = "truck.brake_dead_time_s";
   std::string lag_key = "truck.brake_lag_s";
   std::string rate_key = "truck.brake_rate_limit_Nm_per_s";
@@ -128,6 +137,21 @@ RobustnessVariant best_variant(const StudyPlan& plan, const std::vector<nlohmann
 /// Appends the authority map's part (robustness/authority) for `best` to `plan`.
 void append_authority_map(StudyPlan& plan, const std::filesystem::path& out_dir,
                           const RobustnessDefinition& rob, const RobustnessVariant& best);
+
+/// The goal check's two variants: the best beyond the thesis and the best thesis one, each by
+/// its campaign success rate among activated gravel runs of the goal classes pooled (ties:
+/// lower median v_loss).
+struct GoalVariants {
+  RobustnessVariant best_new;
+  RobustnessVariant best_thesis;
+};
+GoalVariants goal_variants(const StudyPlan& plan, const std::vector<nlohmann::json>& metrics,
+                           const RobustnessDefinition& rob);
+
+/// Appends the goal check's parts (robustness/goals/<class>/<variant>) to `plan`: gravel
+/// samples only, the same for both variants, drawn from their own stream.
+void append_goal_check(StudyPlan& plan, const std::filesystem::path& out_dir,
+                       const RobustnessDefinition& rob, const GoalVariants& goals);
 
 /// Writes summary.csv, authority.csv and report.md under `out_dir`/robustness from the
 /// campaign's and the map's parts of `plan`; returns the "robustness" entry of study.json.

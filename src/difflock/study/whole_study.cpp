@@ -37,6 +37,7 @@ void WholeStudy::submit(std::vector<nlohmann::json> metrics, double wall_s) {
     // The authority map is for the campaign's best variant: its plan needs stage 1.
     best_ = best_variant(plan_, metrics_, rob_);
     append_authority_map(plan_, out_dir_, rob_, best_);
+    append_goal_check(plan_, out_dir_, rob_, goal_variants(plan_, metrics_, rob_));
   }
 }
 

@@ -2,11 +2,12 @@
 // The whole `difflock study` as a sequence of stages of runs (issues 6, 16 and 17).
 //
 // Stage 1 is the thesis study (make_study_plan) together with the robustness campaign
-// (append_robustness_campaign); stage 2 is the actuator authority map, which is for the
-// campaign's best variant and so can only be planned once stage 1's results are in
-// (best_variant, append_authority_map). Whoever runs the specs (the CLI's thread pool, the
-// Python package's pool, Dask workers) drives the same object, so every way in writes the
-// same study directory, byte for byte apart from the timing entries of study.json:
+// (append_robustness_campaign); stage 2 is the actuator authority map and the goal check,
+// which are for the campaign's best variants and so can only be planned once stage 1's
+// results are in (best_variant, append_authority_map, goal_variants, append_goal_check). Whoever
+// runs the specs (the CLI's thread pool, the Python package's pool, Dask workers) drives the same
+// object, so every way in writes the same study directory, byte for byte apart from the timing
+// entries of study.json:
 //
 //     WholeStudy s(staging_dir);
 //     while (!s.done()) s.submit(run_all(s.pending()), wall_s);
