@@ -15,7 +15,9 @@
 //    checked in closed loop, tests/sim/test_driver_supervision.cpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "difflock/control/supervisor.hpp"
 #include "difflock/control/tuning.hpp"
@@ -266,4 +268,63 @@ TEST(DriverSupervision, KeysAreReadValidatedAndWritten) {
       difflock::parse_config_string("[supervisor]\ndriver_speed_bound_mps = -1.0\n", "<test>");
   EXPECT_THROW(dc::read_supervisor(difflock::ConfigTable(bad).table("supervisor")),
                difflock::InputError);
+}
+
+// The speed governor (driver_speed_cap_Nm) against its closed form, and its property on
+// the model it is designed for: a truck rolling at constant slip (v̇ = k_e T_e + k_b ΣT_b
+// + k_g sin α) whose engine follows the request through a dead time then a first-order
+// lag, the request the upper limit (the controller asking for everything). From rest at
+// the driver's speed, for masses 20..30 t and grades 0..10 % (the campaign's), the speed
+// never exceeds v_d + b, with an estimator that knows the acceleration exactly and with one
+// that reads 0 (the rolling model alone must then hold it).
+TEST(SpeedGovernor, ClosedFormAndHoldsTheBoundOnTheRollingModel) {
+  constexpr double kDead_s = 0.02, kLag_s = 0.12, kBound_mps = 0.5;
+  dc::SpeedGovernor g;
+  g.lead_s = kDead_s + kLag_s + kTs;
+  g.time_constant_s = 4.0 * g.lead_s;
+  // Closed form at one point (k_e, k_b, k_g of a 26 t truck: 1.71 / (463 + m r²)).
+  g.accel_per_engine_Nm = 2.46e-4;
+  g.accel_per_brake_Nm = -g.accel_per_engine_Nm / 3.42;
+  g.accel_per_sin_grade = -9.6;
+  const double a_roll = 2.46e-4 * 5000.0 - 2.46e-4 / 3.42 * 2000.0 - 9.6 * std::sin(0.05);
+  const double a = std::max(0.3, a_roll);
+  const double expect =
+      5000.0 - a / 2.46e-4 + (0.5 - (0.1 + a * g.lead_s)) / (2.46e-4 * g.time_constant_s);
+  EXPECT_NEAR(dc::driver_speed_cap_Nm(g, 0.5, 0.1, 0.3, 5000.0, 2000.0, 0.05), expect, 1e-9);
+  EXPECT_EQ(dc::driver_speed_cap_Nm(g, 0.5, NAN, 0.3, 5000.0, 0.0, 0.0), 0.0);
+  EXPECT_EQ(dc::driver_speed_cap_Nm(g, 0.5, 5.0, 0.0, 0.0, 0.0, 0.0), 0.0);  // never < 0
+
+  constexpr double kH = 0.0025;  // plant step
+  const int per_tick = static_cast<int>(std::lround(kTs / kH));
+  const int dead_steps = static_cast<int>(std::lround(kDead_s / kH));
+  for (const double mass : {20000.0, 26000.0, 30000.0}) {
+    for (const double grade : {0.0, 0.05, 0.10}) {
+      for (const bool estimator_knows : {true, false}) {
+        const double den = 463.0 + mass * kR * kR;
+        g.accel_per_engine_Nm = 3.42 * kR / den;
+        g.accel_per_brake_Nm = -kR / den;
+        g.accel_per_sin_grade = -mass * 9.81 * kR * kR / den;
+        const double sin_a = std::sin(std::atan(grade));
+        const double t_hold = -g.accel_per_sin_grade * sin_a / g.accel_per_engine_Nm;
+        std::vector<double> line(static_cast<std::size_t>(dead_steps) + 1, t_hold);
+        double v = 0.0, te = t_hold, request = t_hold, worst = -1.0;  // v relative to v_d
+        for (int k = 0; k < 4000; ++k) {
+          const double accel = g.accel_per_engine_Nm * te + g.accel_per_sin_grade * sin_a;
+          if (k % per_tick == 0) {
+            request = std::min(
+                40000.0, dc::driver_speed_cap_Nm(g, kBound_mps, v, estimator_knows ? accel : 0.0,
+                                                 te, 0.0, std::atan(grade)));
+          }
+          line.insert(line.begin(), request);
+          const double delayed = line.back();
+          line.pop_back();
+          te += (1.0 - std::exp(-kH / kLag_s)) * (delayed - te);
+          v += kH * (g.accel_per_engine_Nm * te + g.accel_per_sin_grade * sin_a);
+          worst = std::max(worst, v);
+        }
+        EXPECT_LE(worst, kBound_mps) << mass << " kg, grade " << grade;
+        EXPECT_GT(worst, 0.9 * kBound_mps) << "the governor lets the truck use its bound";
+      }
+    }
+  }
 }

@@ -5,15 +5,18 @@
 //  - it is what its definition says: with a trace row per plant step, the largest v − v_set
 //    over the rows that follow a synchronizing tick, v_set the entry speed the driver model
 //    holds (read from the resolved configuration, not from the metric's own source);
-//  - with supervisor.driver_speed_bound_mps = 0.5, over the steps at which the ECU still
-//    asks the engine for more than the driver does (the truck is pushed by the ECU), it
-//    stays within the bound plus max(0, v(t_start) − v_set): the ECU knows no set speed and
-//    bounds the speed relative to its estimate at activation (tuning_types.hpp), so a
-//    truck already above its set speed when the spin-out begins may keep that excess. No
-//    other tolerance. Once the ECU's limit has closed to the driver's request the truck is
-//    the driver's (and the engine's lag): the whole-window metric is printed, not bounded
-//    (gravel seed 12, smc_exp: 0.530 m/s, the engine still delivering the torque of the
-//    closing limit, 1 of the 96 bounded runs above 0.5).
+//  - with supervisor.driver_speed_bound_mps = 0.5 it stays within the bound over the whole
+//    synchronization: overspeed_max_mps <= 0.5 + 3 σ_v, for every controller and case. The
+//    ECU's governor (supervisor.hpp, driver_speed_cap_Nm) bounds its ESTIMATED speed,
+//    v̂ − v_d <= 0.5 with v_d the estimate at activation; the metric is the true speed against
+//    the set speed. The tolerance is what the ECU cannot see of the truck's speed: its speed
+//    sensor's noise σ_v (sensors.speed_noise_mps; 3 σ, a Gaussian tail), through v̂ and v_d.
+//    The estimate's lag behind an accelerating truck (the test prints the largest |v − v̂|
+//    while synchronizing: 0.154 m/s) is the governor's to cover, by its lead a τ' and by
+//    taking the faster of the estimated and the rolling-model acceleration; it is not in
+//    the tolerance. v_d − v_set <= 3 σ_v is asserted too (the truck slows when its wheels
+//    spin out), since the bound is relative to the speed at activation. Measured: largest
+//    0.372 m/s (gravel seed 14, smc), the option's former rule 0.530 (seed 12, smc_exp).
 //  - with the option off (the reproduction) it prints what each controller does.
 #include <gtest/gtest.h>
 
@@ -37,6 +40,8 @@ using difflock::test::resolved_number;
 namespace {
 
 constexpr double kBound_mps = 0.5;
+constexpr double kSyncIa = static_cast<double>(static_cast<int>(difflock::control::Phase::sync_ia));
+constexpr double kSyncIw = static_cast<double>(static_cast<int>(difflock::control::Phase::sync_iw));
 const std::string kBoundSetting = "supervisor.driver_speed_bound_mps=0.5";
 const std::string kEveryStep = "sim.trace_decimation=1";
 
@@ -70,19 +75,13 @@ std::vector<Case> cases() {
 }
 
 /// max (v − v_set) over the plant steps after a synchronizing tick, from a per-step trace:
-/// row m's speed counts when row m − 1 (the last tick before step m) synchronized and, with
-/// ecu_pushing, the ECU's engine request at that tick exceeded the driver's.
-double from_trace(const sim::Trace& tr, double v_set, bool ecu_pushing) {
+/// row m's speed counts when row m − 1 (the last tick before step m) synchronized.
+double from_trace(const sim::Trace& tr, double v_set) {
   const std::size_t cv = col(tr, "v"), cp = col(tr, "phase");
-  const std::size_t co = col(tr, "req_engine_override"), cr = col(tr, "req_T_e"),
-                    cd = col(tr, "driver_T_e");
-  const double ia = static_cast<double>(static_cast<int>(difflock::control::Phase::sync_ia));
-  const double iw = static_cast<double>(static_cast<int>(difflock::control::Phase::sync_iw));
   double worst = -INFINITY;
   for (std::size_t m = 1; m < tr.rows(); ++m) {
     const double p = tr.at(m - 1, cp);
-    if (p != ia && p != iw) continue;
-    if (ecu_pushing && !(tr.at(m - 1, co) != 0.0 && tr.at(m - 1, cr) > tr.at(m - 1, cd))) continue;
+    if (p != kSyncIa && p != kSyncIw) continue;
     worst = std::max(worst, tr.at(m, cv) - v_set);
   }
   return worst;
@@ -91,6 +90,7 @@ double from_trace(const sim::Trace& tr, double v_set, bool ecu_pushing) {
 }  // namespace
 
 TEST(OverspeedMetric, IsItsDefinitionAndStaysWithinTheBound) {
+  double worst_bounded_mps = -INFINITY, worst_est_error_mps = 0.0, tolerance_mps = 0.0;
   std::printf("overspeed_max_mps (v - v_set while synchronizing):\n%-10s", "controller");
   for (const auto& c : cases())
     std::printf(" %10s", c.name.c_str());
@@ -110,19 +110,32 @@ TEST(OverspeedMetric, IsItsDefinitionAndStaysWithinTheBound) {
         const sim::Metrics& m = r.metrics;
         std::printf(" %10.3f", m.overspeed_max_mps);
         ASSERT_TRUE(m.activated) << controller << " " << c.name;
-        EXPECT_EQ(m.overspeed_max_mps, from_trace(r.trace, v_set, false))
-            << controller << " " << c.name;
+        EXPECT_EQ(m.overspeed_max_mps, from_trace(r.trace, v_set)) << controller << " " << c.name;
         if (!bounded) continue;
-        const std::size_t cv = col(r.trace, "v"), ct = col(r.trace, "t");
+        const std::size_t cv = col(r.trace, "v"), ct = col(r.trace, "t"),
+                          ce = col(r.trace, "est_v"), cp = col(r.trace, "phase");
         double v_start = NAN;
-        for (std::size_t i = 0; i < r.trace.rows() && std::isnan(v_start); ++i)
-          if (r.trace.at(i, ct) >= m.t_start_s) v_start = r.trace.at(i, cv);
-        EXPECT_LE(from_trace(r.trace, v_set, true), kBound_mps + std::max(0.0, v_start - v_set))
+        for (std::size_t i = 0; i < r.trace.rows(); ++i) {
+          const double ph = r.trace.at(i, cp);
+          if (ph == kSyncIa || ph == kSyncIw)
+            worst_est_error_mps =
+                std::max(worst_est_error_mps, std::abs(r.trace.at(i, cv) - r.trace.at(i, ce)));
+          if (std::isnan(v_start) && r.trace.at(i, ct) >= m.t_start_s) v_start = r.trace.at(i, cv);
+        }
+        const double tol_mps = 3.0 * resolved_number(p, "sensors", "speed_noise_mps");
+        EXPECT_LE(v_start - v_set, tol_mps) << controller << " " << c.name;
+        EXPECT_LE(m.overspeed_max_mps, kBound_mps + tol_mps)
             << controller << " " << c.name << " v(t_start) - v_set = " << v_start - v_set;
+        worst_bounded_mps = std::max(worst_bounded_mps, m.overspeed_max_mps);
+        tolerance_mps = tol_mps;
       }
       std::printf("\n");
     }
   }
+  std::printf(
+      "bounded: largest overspeed %.3f m/s (bound %.2f + tolerance %.3f); largest |v - v_est|"
+      " while synchronizing %.3f m/s\n",
+      worst_bounded_mps, kBound_mps, tolerance_mps, worst_est_error_mps);
 }
 
 #else

@@ -18,7 +18,23 @@ Ecu::Ecu(const Calibration& c) noexcept
       mpc_act_(c.mpc_act),
       smc_exp_(c.smc_exp),
       alloc_(c.alloc),
-      monitor_(c.monitor, c.vehicle.mass_kg, c.vehicle.gravity_mps2, c.Ts_s) {}
+      monitor_(c.monitor, c.vehicle.mass_kg, c.vehicle.gravity_mps2, c.Ts_s) {
+  // The governor's constants from the monitor's model rows and nominal engine response
+  // (supervisor.hpp, SpeedGovernor).
+  const auto governor = [&c](const MonitorModelRow& row) noexcept {
+    SpeedGovernor g;
+    const double den = 1.0 / c.vehicle.wheel_radius_m - row.g_avg * c.vehicle.mass_kg / 4.0;
+    if (!(den > 0.0)) return g;  // no rolling model: the cap releases the engine
+    g.accel_per_engine_Nm = row.b_engine / den;
+    g.accel_per_brake_Nm = row.b_brake / den;
+    g.accel_per_sin_grade = row.g_avg * c.vehicle.mass_kg / 4.0 * c.vehicle.gravity_mps2 / den;
+    g.lead_s = c.monitor.config.engine_dead_time_s + c.monitor.config.engine_lag_s + c.Ts_s;
+    g.time_constant_s = 4.0 * g.lead_s;
+    return g;
+  };
+  governor_open_ = governor(c.monitor.open);
+  governor_locked_ = governor(c.monitor.locked);
+}
 
 SyncController* Ecu::active_controller() noexcept {
   switch (cal_.controller) {
@@ -51,8 +67,8 @@ void Ecu::reset() noexcept {
   diag_ = EcuDiagnostics{};
 }
 
-void Ecu::limits(const EcuInput& in, double hold_Nm, double v_excess_mps, Vec5& lo,
-                 Vec5& hi) const noexcept {
+void Ecu::limits(const EcuInput& in, double hold_Nm, double v_excess_mps, double accel_mps2,
+                 bool ia_locked, Vec5& lo, Vec5& hi) const noexcept {
   const double emax =
       std::isfinite(in.engine_max_torque_Nm) ? std::max(0.0, in.engine_max_torque_Nm) : 0.0;
   const double driver = std::isfinite(in.driver_engine_request_Nm)
@@ -75,12 +91,14 @@ void Ecu::limits(const EcuInput& in, double hold_Nm, double v_excess_mps, Vec5& 
                 : (std::isfinite(hold_Nm) ? std::clamp(hold_Nm, 0.0, emax) : 0.0);
       break;
   }
-  // supervisor.driver_speed_bound_mps: from half the bound above the driver's speed on, the
-  // upper limit slides linearly down to the driver's request, reached at the bound.
+  // supervisor.driver_speed_bound_mps: the speed governor caps the upper limit, below the
+  // driver's request too (supervisor.hpp, driver_speed_cap_Nm).
   const double bound = cal_.supervisor.driver_speed_bound_mps;
-  if (bound > 0.0 && ehi > driver) {
-    const double room = std::clamp((bound - v_excess_mps) / (0.5 * bound), 0.0, 1.0);
-    ehi = driver + room * (ehi - driver);
+  if (bound > 0.0) {
+    const SpeedGovernor& g = ia_locked ? governor_locked_ : governor_open_;
+    const double brakes_Nm = last_brakes_(1) + last_brakes_(2) + last_brakes_(3) + last_brakes_(4);
+    ehi = std::min(ehi, driver_speed_cap_Nm(g, bound, v_excess_mps, accel_mps2, in.engine_torque_Nm,
+                                            brakes_Nm, in.grade_rad));
     elo = std::min(elo, ehi);
   }
   lo(0) = elo;
@@ -150,7 +168,8 @@ void Ecu::tick(const EcuInput& in, EcuOutput& out) noexcept {
 
   // 3. Controller.
   Vec5 lo, hi;
-  limits(in, sup.driver_hold_Nm, est.speed_mps - sup.driver_speed_mps, lo, hi);
+  limits(in, sup.driver_hold_Nm, est.speed_mps - sup.driver_speed_mps, est.accel_mps2,
+         est.ia_locked, lo, hi);
   Vec5 u = Vec5::Zero();
   StepInfo info;
   SyncController* const controller = active_controller();

@@ -35,10 +35,12 @@
 //   zero [0, 0]; driver_hold [h, h] (h = driver request the tick before activation, clipped
 //   to [0, engine max]); free [0, engine_max_torque_Nm]; limit_only [0, driver request]
 //   (engine.limit_reference: live = this tick's request, held = h). With
-//   supervisor.driver_speed_bound_mps = b > 0 the upper engine limit then slides down to the
-//   driver's live request as the estimated speed rises from b/2 to b above the speed at
-//   activation (the lower limit follows when above it), so the ECU never drives the truck
-//   faster than the driver asks by more than b.
+//   supervisor.driver_speed_bound_mps = b > 0 the upper engine limit is then capped by the
+//   speed governor of supervisor.hpp (driver_speed_cap_Nm: the torque that holds the
+//   speed, minus a proportional term in the margin to v_d + b with a lead of the engine's
+//   dead time and lag), also below the driver's request (the lower limit follows when
+//   above it), so the ECU never drives the estimated speed above v_d + b (v_d: the
+//   estimated speed at activation).
 
 #include <memory>
 
@@ -98,9 +100,10 @@ class Ecu {
   const ActuatorMonitor& actuator_monitor() const noexcept { return monitor_; }
 
  private:
-  /// `v_excess_mps`: estimated speed minus the driver's (supervisor.driver_speed_bound_mps).
-  void limits(const EcuInput& in, double hold_Nm, double v_excess_mps, Vec5& lo,
-              Vec5& hi) const noexcept;
+  /// `v_excess_mps`: estimated speed minus the driver's, `accel_mps2` the estimated
+  /// acceleration, `ia_locked` the model in use (supervisor.driver_speed_bound_mps).
+  void limits(const EcuInput& in, double hold_Nm, double v_excess_mps, double accel_mps2,
+              bool ia_locked, Vec5& lo, Vec5& hi) const noexcept;
   /// Per-tick invariants of the output (common/invariant.hpp; no-op unless enabled).
   void check_output(const EcuOutput& out, const Vec5& lo, const Vec5& hi) const noexcept;
 
@@ -119,6 +122,7 @@ class Ecu {
   SmcExpController smc_exp_;
   AllocController alloc_;
   ActuatorMonitor monitor_;
+  SpeedGovernor governor_open_, governor_locked_;  ///< supervisor.driver_speed_bound_mps
   double last_engine_request_Nm_ = 0.0;
   Vec5 last_brakes_ = Vec5::Zero();  // index 0 unused
   bool last_override_ = false;

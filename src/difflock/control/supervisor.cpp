@@ -1,6 +1,7 @@
 // Run time of the supervisor (part of difflock::ecu): the phase state machine, noexcept.
 #include "difflock/control/supervisor.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -38,6 +39,24 @@ double sign_of(double x) noexcept {
 }
 
 }  // namespace
+
+double driver_speed_cap_Nm(const SpeedGovernor& g, double bound_mps, double v_excess_mps,
+                           double accel_mps2, double engine_torque_Nm, double brake_sum_Nm,
+                           double grade_rad) noexcept {
+  const double k = g.accel_per_engine_Nm;
+  if (!(k > 0.0 && g.time_constant_s > 0.0) || !std::isfinite(v_excess_mps) ||
+      !std::isfinite(accel_mps2) || !std::isfinite(engine_torque_Nm) ||
+      !std::isfinite(brake_sum_Nm) || !std::isfinite(grade_rad)) {
+    return 0.0;
+  }
+  const double a_roll_mps2 = k * engine_torque_Nm + g.accel_per_brake_Nm * brake_sum_Nm +
+                             g.accel_per_sin_grade * std::sin(grade_rad);
+  const double a_mps2 = std::max(accel_mps2, a_roll_mps2);
+  const double hold_Nm = engine_torque_Nm - a_mps2 / k;
+  const double v_pred_mps = v_excess_mps + std::max(a_mps2, 0.0) * g.lead_s;
+  const double cap_Nm = hold_Nm + (bound_mps - v_pred_mps) / (k * g.time_constant_s);
+  return std::max(cap_Nm, 0.0);
+}
 
 Supervisor::Supervisor(const SupervisorConfig& config, double wheel_radius_m, Trusted) noexcept
     : cfg_(config), r_m_(wheel_radius_m) {

@@ -68,6 +68,45 @@ struct SupervisorOutput {
   double driver_speed_mps = 0.0;  ///< estimated speed at activation (driver_speed_bound_mps)
 };
 
+/// supervisor.driver_speed_bound_mps: the ECU's speed governor on its engine limit (a
+/// departure, off in the thesis). The constants come from the calibration the ECU already
+/// holds (the monitor's model row of the average wheel speed, the engine's nominal dead time
+/// and lag, the truck's mass, gravity and wheel radius), so it has no key of its own.
+/// With the wheels rolling at a constant slip (ω̇_avg = v̇ / r), ω̇_avg = b_e T_e + b_b ΣT_b
+/// + g_avg F_avg and m v̇ = 4 F_avg − m g sin α give the rolling model
+///     a_roll = (b_e T_e + b_b ΣT_b + (g_avg m / 4) g sin α) / (1 / r − g_avg m / 4).
+struct SpeedGovernor {
+  double accel_per_engine_Nm = 0.0;  ///< k_e = b_e / den, m/s² per N m (> 0)
+  double accel_per_brake_Nm = 0.0;   ///< k_b = b_b / den, m/s² per N m (< 0)
+  double accel_per_sin_grade = 0.0;  ///< (g_avg m / 4) g / den, m/s² (< 0)
+  /// τ' = engine dead time + engine lag + one ECU period (the request of this tick is held
+  /// over the next one), s: a torque request cut to the holding torque now still lets the
+  /// speed rise by a · τ' (exactly a (d + τ) for a dead time d then a first-order lag τ).
+  double lead_s = 0.0;
+  /// Speed-loop time constant T_g = 4 τ': the loop k_e / (s (1 + τ' s)) closed by
+  /// 1 / (k_e T_g) is critically damped (s² τ' + s + 1 / T_g, double root −1 / (2 τ')).
+  double time_constant_s = 0.0;
+};
+
+/// The governor's upper engine limit this tick, N m (≥ 0), for v_excess = v̂ − v_d (v_d the
+/// estimated speed at activation, SupervisorOutput::driver_speed_mps), the estimator's
+/// acceleration a_est (est_accel_mps2), the delivered engine torque T_e, the brake torques
+/// commanded at the previous tick ΣT_b and the grade α:
+///     a      = max(a_est, a_roll)                         (the faster of the two)
+///     T_hold = min(T_e − a_est / k_e, T_e − a_roll / k_e)  (the torque that holds the speed)
+///     v_pred = v_excess + max(a, 0) τ'                     (where the speed ends if cut now)
+///     cap    = T_hold + (b − v_pred) / (k_e T_g)           (proportional in the margin)
+/// so the ECU's request does not carry the estimated speed above v_d + b through the
+/// engine, also when the driver's own request would (the driver's integrator winds up
+/// against the controller's brakes). The estimator's acceleration lags a tire force that
+/// comes back (its forces are random walks), the rolling model overstates it while wheels
+/// spin: taking the faster of the two errs toward less torque. It cannot slow a truck that
+/// accelerates with the engine at 0 (a downhill steeper than the drag): that needs the
+/// brakes, which the controller owns. A non-finite input gives 0 (engine released).
+double driver_speed_cap_Nm(const SpeedGovernor& g, double bound_mps, double v_excess_mps,
+                           double accel_mps2, double engine_torque_Nm, double brake_sum_Nm,
+                           double grade_rad) noexcept;
+
 class Supervisor {
  public:
   /// Throws InputError for an inconsistent config, std::invalid_argument for r <= 0.

@@ -125,11 +125,15 @@ struct SupervisorConfig {
   /// until the next activation) and the next spin-out starts a new synchronization.
   /// 0: off (the thesis forces all three locks).
   double spin_gone_time_s = 0.0;
-  /// supervisor.driver_speed_bound_mps: while synchronizing, the engine's upper limit is
-  /// lowered to the driver's live request as the estimated speed rises from v_d + b/2 to
-  /// v_d + b (b this bound, v_d the estimated speed at activation: the ECU knows no set
-  /// speed, and the driver was holding v_d), so the ECU never drives the truck faster than
-  /// the driver asks by more than b. 0: off (the thesis's engine limits of EngineMode).
+  /// supervisor.driver_speed_bound_mps = b: while synchronizing, the ECU keeps its estimated
+  /// speed v̂ <= v_d + b through the engine (v_d the estimated speed at activation: the ECU
+  /// knows no set speed, and the driver was holding v_d): a speed governor caps the
+  /// engine's upper limit, also below the driver's own request, at the torque that holds
+  /// the speed minus a proportional term in the margin to v_d + b predicted over the
+  /// engine's dead time and lag (supervisor.hpp, driver_speed_cap_Nm). On the true speed
+  /// against the driver's set speed this is v − v_set <= b + 3 σ_v (σ_v the speed sensor's
+  /// noise) while the truck at activation is no faster than its set speed; it cannot brake
+  /// a truck that speeds up with the engine at 0 (downhill). 0: off (the thesis's limits).
   double driver_speed_bound_mps = 0.0;
   /// supervisor.window_entry_faults: a silent lock switch (lock_switch_fault) needs a
   /// request held while the MEASURED difference stayed inside the window for
