@@ -238,6 +238,49 @@ TEST(Alloc, UnsaturatedIsTheWeightedMinimumNormSolution) {
   }
 }
 
+// Where the free inputs cannot reach v (here the engine and brakes 2 and 4 held, brakes 1
+// and 3 free: two inputs for four rates), the allocation is the Q-weighted least-squares
+// solution (B_Fᵀ Q B_F)⁻¹ B_Fᵀ Q (v − B_held u_held), Q = diag(map(alloc.q)): the thesis's
+// priority (Table 4.3, q = [1, 10³, 1]) puts the primary difference before the average,
+// so its residual is no larger than with equal weights.
+TEST(Alloc, SaturatedIsTheQWeightedLeastSquaresSolution) {
+  const Models m;
+  AllocTuning equal;
+  equal.q = {1.0, 1.0, 1.0};
+  const AllocTuning thesis;  // q = [1, 1e3, 1]
+  AllocController c(thesis, m.open, m.locked), c_equal(equal, m.open, m.locked);
+  std::mt19937 rng(11);
+  const Eigen::Vector4d q = map_weights(4, thesis.q[0], thesis.q[1], thesis.q[2]);
+  const Eigen::MatrixXd B = m.open.B_t;
+  int primary_better = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    auto p = random_problem<4>(rng);
+    p.u_min = Vec5::Constant(-1e9);
+    p.u_max = Vec5::Constant(1e9);
+    for (int held : {0, 2, 4})
+      p.u_min(held) = p.u_max(held) = 100.0 * held;
+    Vec5 u, u_equal;
+    ASSERT_EQ(c.step(p, u).status, ControllerStatus::ok);
+    ASSERT_EQ(c_equal.step(p, u_equal).status, ControllerStatus::ok);
+    const Eigen::Vector4d lam = map_weights(4, thesis.bandwidth_radps[0], thesis.bandwidth_radps[1],
+                                            thesis.bandwidth_radps[2]);
+    Eigen::Vector4d v = -(lam.cwiseProduct(p.omega - p.ref)) - m.open.G_t * p.force;
+    v(0) += p.ref_avg_rate;
+    Eigen::Matrix<double, 4, 2> Bf;
+    Bf << B.col(1), B.col(3);
+    const Eigen::Vector4d rest =
+        v - B.col(0) * p.u_min(0) - B.col(2) * p.u_min(2) - B.col(4) * p.u_min(4);
+    const Eigen::Vector2d want =
+        (Bf.transpose() * q.asDiagonal() * Bf).ldlt().solve(Bf.transpose() * q.asDiagonal() * rest);
+    EXPECT_NEAR(u(1), want(0), 1e-6 * (1.0 + want.cwiseAbs().maxCoeff())) << trial;
+    EXPECT_NEAR(u(3), want(1), 1e-6 * (1.0 + want.cwiseAbs().maxCoeff())) << trial;
+    const double r = std::abs((B * u - v)(1)), r_equal = std::abs((B * u_equal - v)(1));
+    EXPECT_LE(r, r_equal * (1.0 + 1e-9) + 1e-9) << trial;
+    primary_better += r < 0.5 * r_equal ? 1 : 0;
+  }
+  EXPECT_GT(primary_better, 0) << "the priority must matter somewhere";
+}
+
 // ---- every new controller: limits, bad input --------------------------------------------------
 
 TEST(NewControllers, EveryRequestFiniteAndWithinLimits) {

@@ -11,7 +11,12 @@
 //    i.e. a net torque per differential and on the average (v_i times the state's inertia),
 //    the tire-force estimate cancelled as by the LQR's feedforward.
 // 2. Allocation. u = P v with P = W⁻¹ B̃ᵀ (B̃ W⁻¹ B̃ᵀ)⁺, the W-weighted minimum-norm
-//    (pseudo-inverse) solution, W = diag(w_engine, w_brake × 4).
+//    (pseudo-inverse) solution, W = diag(w_engine, w_brake × 4). Where the free inputs cannot
+//    reach v, P = W^{-1/2} (Q^{1/2} B̃ W^{-1/2})⁺ Q^{1/2} minimizes ‖Q^{1/2}(B̃ u − v)‖² first,
+//    Q = diag(map(alloc.q1..q3)) with the thesis's priority (Table 4.3, [1, 10³, 1]): the
+//    primary difference before the average (with equal weights the engine's average
+//    demand took the brakes' authority from the difference: default-brake campaign 7/18
+//    synchronized, 12/18 with the priority). Where v is reachable Q changes nothing.
 // 3. Saturation redistribution (the redistributed pseudo-inverse of Virnig and Bodden,
 //    "Multivariable control allocation and control law reconfiguration with nonlinear
 //    actuators", AIAA 94-3609, 1994): inputs outside [u_min, u_max] are clipped and held,

@@ -18,12 +18,13 @@ void fill(AllocMatrices<N>& c, const estimation::TransformedModel& m, const Allo
   Eigen::Matrix<double, 5, 1> w_inv_sqrt;
   w_inv_sqrt << 1.0 / std::sqrt(t.w_engine),
       Eigen::Matrix<double, 4, 1>::Constant(1.0 / std::sqrt(t.w_brake));
+  const Eigen::VectorXd q_sqrt = map_weights(N, t.q[0], t.q[1], t.q[2]).cwiseSqrt();
   for (int mask = 0; mask < kAllocSubsets; ++mask) {
-    // min ‖u_F‖²_W s.t. B_F u_F = v (least squares where v is out of reach):
-    // u_F = W^{-1/2} (B_F W^{-1/2})⁺ v.
+    // min ‖u_F‖²_W s.t. B_F u_F = v, and where v is out of reach the Q-weighted least
+    // squares first: u_F = W^{-1/2} (Q^{1/2} B_F W^{-1/2})⁺ Q^{1/2} v.
     Eigen::MatrixXd Bw = Eigen::MatrixXd::Zero(N, 5);
     for (int i = 0; i < 5; ++i) {
-      if ((mask >> i) & 1) Bw.col(i) = c.B.col(i) * w_inv_sqrt(i);
+      if ((mask >> i) & 1) Bw.col(i) = q_sqrt.asDiagonal() * c.B.col(i) * w_inv_sqrt(i);
     }
     Eigen::JacobiSVD<Eigen::MatrixXd> svd(Bw, Eigen::ComputeFullU | Eigen::ComputeFullV);
     const Eigen::VectorXd s = svd.singularValues();
@@ -33,7 +34,7 @@ void fill(AllocMatrices<N>& c, const estimation::TransformedModel& m, const Allo
       if (s(k) > tol)
         pinv += svd.matrixV().col(k) * (1.0 / s(k)) * svd.matrixU().col(k).transpose();
     }
-    c.P[static_cast<std::size_t>(mask)] = w_inv_sqrt.asDiagonal() * pinv;
+    c.P[static_cast<std::size_t>(mask)] = w_inv_sqrt.asDiagonal() * pinv * q_sqrt.asDiagonal();
   }
 }
 

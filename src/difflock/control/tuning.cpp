@@ -212,6 +212,9 @@ AllocTuning read_alloc(const ConfigTable& t) {
                                  NumberRule::closed(0.0, 1e3, "a closed-loop bandwidth, rad/s"));
   c.w_engine = t.number("w_engine", c.w_engine, kPositiveWeight);
   c.w_brake = t.number("w_brake", c.w_brake, kPositiveWeight);
+  const char* keys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    c.q[i] = t.number(keys[i], c.q[i], kPositiveWeight);
   t.finish();
   return c;
 }
@@ -348,6 +351,9 @@ void write_alloc(const AllocTuning& c, toml::table& t) {
   t.insert_or_assign("bandwidth_radps", to_toml_array(c.bandwidth_radps));
   t.insert_or_assign("w_engine", c.w_engine);
   t.insert_or_assign("w_brake", c.w_brake);
+  const char* keys[3] = {"q1", "q2", "q3"};
+  for (std::size_t i = 0; i < 3; ++i)
+    t.insert_or_assign(keys[i], c.q[i]);
 }
 
 void write_mpc_act(const MpcActTuning& c, toml::table& t) {

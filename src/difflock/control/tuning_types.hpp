@@ -197,6 +197,12 @@ struct AllocTuning {
   /// w_brake/w_engine times the engine torque).
   double w_engine = 1.0;
   double w_brake = 1.0;
+  /// Priority of the rates where the free inputs cannot reach them all (saturation): the
+  /// allocation minimizes ‖Q^{1/2} (B̃_F u_F − v)‖² before ‖u_F‖²_W, Q = diag(map(q)) over
+  /// [avg, primary, secondary] (keys alloc.q1..q3). The thesis's priority of Table 4.3
+  /// (Q_SMC = diag(1, 10³, 1)): the primary difference before the average. Where v is
+  /// reachable Q changes nothing (the exact minimum-norm solution).
+  std::array<double, 3> q{1.0, 1e3, 1.0};
 };
 
 /// Horizon MPC on the model with the actuator dynamics (mpc_act.hpp).
