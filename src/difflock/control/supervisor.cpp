@@ -312,12 +312,17 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) noexcept
     }
     if (spin && !all_locked) {
       t_start_s_ = in.t_s;
+      // After a spin_gone release the driver's integrator, wound up against the brakes, may
+      // have carried the truck past the driver's speed before this spin-out: the speed
+      // latched at the first activation stays the reference unless the truck is slower now.
+      const bool rearmed = reason_ == AbortReason::spin_gone;
+      driver_speed_mps_ =
+          rearmed ? std::min(driver_speed_mps_, in.est_speed_mps) : in.est_speed_mps;
       reason_ = AbortReason::none;  // a new synchronization (after a spin_gone release)
       driver_hold_Nm_ = have_last_driver_ ? last_driver_request_Nm_ : in.driver_engine_request_Nm;
       latch_signs(in.est_omega);
       for (int d = 0; d < kDifferentials; ++d)
         spin_sign_[static_cast<std::size_t>(d)] = sign_of(in.est_omega(d + 1));
-      driver_speed_mps_ = in.est_speed_mps;
       phase_ = in.lock_engaged[kIa] ? Phase::sync_iw : Phase::sync_ia;
     }
   }

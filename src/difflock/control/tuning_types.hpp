@@ -127,7 +127,8 @@ struct SupervisorConfig {
   double spin_gone_time_s = 0.0;
   /// supervisor.driver_speed_bound_mps = b: while synchronizing, the ECU keeps its estimated
   /// speed v̂ <= v_d + b through the engine (v_d the estimated speed at activation: the ECU
-  /// knows no set speed, and the driver was holding v_d): a speed governor caps the
+  /// knows no set speed, and the driver was holding v_d; after a spin_gone release the
+  /// smaller of it and the speed at the new activation): a speed governor caps the
   /// engine's upper limit, also below the driver's own request, at the torque that holds
   /// the speed minus a proportional term in the margin to v_d + b predicted over the
   /// engine's dead time and lag (supervisor.hpp, driver_speed_cap_Nm). On the true speed
