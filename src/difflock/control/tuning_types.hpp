@@ -125,11 +125,16 @@ struct SupervisorConfig {
   /// until the next activation) and the next spin-out starts a new synchronization.
   /// 0: off (the thesis forces all three locks).
   double spin_gone_time_s = 0.0;
-  /// supervisor.driver_speed_bound_mps: while synchronizing, the engine's upper limit is
-  /// lowered to the driver's live request as the estimated speed rises from v_d + b/2 to
-  /// v_d + b (b this bound, v_d the estimated speed at activation: the ECU knows no set
-  /// speed, and the driver was holding v_d), so the ECU never drives the truck faster than
-  /// the driver asks by more than b. 0: off (the thesis's engine limits of EngineMode).
+  /// supervisor.driver_speed_bound_mps = b: while synchronizing, the ECU keeps its estimated
+  /// speed v̂ <= v_d + b through the engine (v_d the estimated speed at activation: the ECU
+  /// knows no set speed, and the driver was holding v_d; after a spin_gone release the
+  /// smaller of it and the speed at the new activation): a speed governor caps the
+  /// engine's upper limit, also below the driver's own request, at the torque that holds
+  /// the speed minus a proportional term in the margin to v_d + b predicted over the
+  /// engine's dead time and lag (supervisor.hpp, driver_speed_cap_Nm). On the true speed
+  /// against the driver's set speed this is v − v_set <= b + 3 σ_v (σ_v the speed sensor's
+  /// noise) while the truck at activation is no faster than its set speed; it cannot brake
+  /// a truck that speeds up with the engine at 0 (downhill). 0: off (the thesis's limits).
   double driver_speed_bound_mps = 0.0;
   /// supervisor.window_entry_faults: a silent lock switch (lock_switch_fault) needs a
   /// request held while the MEASURED difference stayed inside the window for
@@ -193,6 +198,12 @@ struct AllocTuning {
   /// w_brake/w_engine times the engine torque).
   double w_engine = 1.0;
   double w_brake = 1.0;
+  /// Priority of the rates where the free inputs cannot reach them all (saturation): the
+  /// allocation minimizes ‖Q^{1/2} (B̃_F u_F − v)‖² before ‖u_F‖²_W, Q = diag(map(q)) over
+  /// [avg, primary, secondary] (keys alloc.q1..q3). The thesis's priority of Table 4.3
+  /// (Q_SMC = diag(1, 10³, 1)): the primary difference before the average. Where v is
+  /// reachable Q changes nothing (the exact minimum-norm solution).
+  std::array<double, 3> q{1.0, 1e3, 1.0};
 };
 
 /// Horizon MPC on the model with the actuator dynamics (mpc_act.hpp).
