@@ -42,10 +42,17 @@ fi
 
 # Budgets, chosen from the values measured when they were set (README), with about 30-40 %
 # headroom so that a real growth fails and a small change does not.
-FLASH_BUDGET=${FLASH_BUDGET:-98304}   # 96 KiB; measured 66 636..68 060 B (44 260..45 684 B before issue 16)
-RAM_BUDGET=${RAM_BUDGET:-147456}      # 144 KiB; measured 114 104 B, mostly the Ecu object: it
-                                      # holds mpc_act's horizon storage whichever controller
-                                      # runs (23 840 B before issue 16)
+FLASH_BUDGET=${FLASH_BUDGET:-114688}  # 112 KiB; measured 72 780..74 268 B (lqr, mpc, smc),
+                                      # 72 972..72 980 (smc_exp), 84 348 (alloc), 101 908..
+                                      # 101 916 (mpc_act: its condensed horizon matrices).
+                                      # 96 KiB until est's observers for the force-rate model
+                                      # (+6 kB in every image: the Calibration holds both
+                                      # force models) put mpc_act at 101.9 kB; 44 260..45 684 B
+                                      # before issue 16
+RAM_BUDGET=${RAM_BUDGET:-147456}      # 144 KiB; measured 130 728 B, mostly the Ecu object: it
+                                      # holds mpc_act's horizon storage and both force models'
+                                      # estimator states whichever controller runs (114 104 B
+                                      # before the estimator option, 23 840 B before issue 16)
 STACK_BUDGET=${STACK_BUDGET:-4096}    # 4 KiB; measured per tick 1 472 B (lqr, mpc, smc),
                                       # 1 552 B (smc_exp, alloc), 3 064 B (mpc_act: its
                                       # horizon's free response lives on the stack)
