@@ -109,67 +109,65 @@ def authority_figure(authority_csv: Path, out: Path) -> Path:
     return C.save(fig, out, tight=False)
 
 
+def _cell(text: str, fmt: str) -> str:
+    """A CSV number formatted for a table; an empty or NaN cell stays visibly '-'."""
+    value = _num(text)
+    return "-" if value != value else format(value, fmt)
+
+
+def _rate_cell(r: dict) -> str:
+    return (f"{_cell(r['success_rate'], '.3f')} [{_cell(r['ci_lo'], '.3f')}, "
+            f"{_cell(r['ci_hi'], '.3f')}]")
+
+
+def _html_table(title: str, headers: list[str], rows: list[tuple]) -> str:
+    import html
+
+    out = [f"<h3>{title}</h3><table><tr>" + "".join(f"<th>{h}</th>" for h in headers)
+           + "</tr>"]
+    for row in rows:
+        out.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in row) + "</tr>")
+    out.append("</table>")
+    return "".join(out)
+
+
 def gravel_table_html(study: Path) -> str:
     """The campaign's gravel runs only (robustness/by_road.csv), default and slow brakes:
     issue 16's goals are stated on them. '' when the study has no by_road.csv."""
-    import html
-
     src = Path(study) / "robustness" / "by_road.csv"
     if not src.is_file():
         return ""
-
-    def num(text: str, fmt: str) -> str:
-        value = _num(text)
-        return "-" if value != value else format(value, fmt)
-
-    out = ["<h3>Gravel runs (issue 16's goals: &ge; 99 % of activated runs with the default "
-           "brakes, &ge; 95 % with the slow ones)</h3><table><tr><th>brakes</th><th>variant</th>"
-           "<th>activated</th><th>synchronized</th><th>success [95 % CI]</th>"
-           "<th>median t_sync (s)</th><th>median v_loss (m/s)</th><th>failures</th></tr>"]
-    for r in _rows(src):
-        if r["road"] != "gravel" or r["class"] not in ("default", "slow"):
-            continue
-        out.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in (
-            r["class"], r["variant"], r["activated"], r["synchronized"],
-            f"{num(r['success_rate'], '.3f')} [{num(r['ci_lo'], '.3f')}, "
-            f"{num(r['ci_hi'], '.3f')}]",
-            num(r["median_t_sync_s"], ".2f"), num(r["median_v_loss_mps"], ".3f"),
-            r["failures"])) + "</tr>")
-    out.append("</table>")
-    return "".join(out)
+    rows = [(r["class"], r["variant"], r["activated"], r["synchronized"], _rate_cell(r),
+             _cell(r["median_t_sync_s"], ".2f"), _cell(r["median_v_loss_mps"], ".3f"),
+             r["failures"])
+            for r in _rows(src) if r["road"] == "gravel" and r["class"] in ("default", "slow")]
+    return _html_table(
+        "Gravel runs (issue 16's goals: &ge; 99 % of activated runs with the default brakes, "
+        "&ge; 95 % with the slow ones)",
+        ["brakes", "variant", "activated", "synchronized", "success [95 % CI]",
+         "median t_sync (s)", "median v_loss (m/s)", "failures"], rows)
 
 
 def goals_table_html(study: Path) -> str:
     """The goal check (robustness/goals.csv): the campaign's best variant beyond the thesis
     and best thesis variant on further gravel samples, against issue 16's goal rates. ''
     when the study has no goals.csv or it has no rows."""
-    import html
-
     src = Path(study) / "robustness" / "goals.csv"
     rows = _rows(src) if src.is_file() else []
     if not rows:
         return ""
 
-    def num(text: str, fmt: str) -> str:
-        value = _num(text)
-        return "-" if value != value else format(value, fmt)
+    def meets(r: dict) -> str:
+        return ("yes (CI)" if r["meets_with_ci"] == "true"
+                else "yes" if r["meets"] == "true" else "no")
 
-    out = ["<h3>Goal check (gravel only; `yes (CI)`: the Wilson lower bound reaches the goal)"
-           "</h3><table><tr><th>brakes</th><th>variant</th><th>role</th><th>activated</th>"
-           "<th>synchronized</th><th>success [95 % CI]</th><th>goal</th><th>meets</th>"
-           "<th>median t_sync (s)</th><th>median v_loss (m/s)</th><th>failures</th></tr>"]
-    for r in rows:
-        meets = ("yes (CI)" if r["meets_with_ci"] == "true"
-                 else "yes" if r["meets"] == "true" else "no")
-        out.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in (
-            r["class"], r["variant"], r["role"], r["activated"], r["synchronized"],
-            f"{num(r['success_rate'], '.3f')} [{num(r['ci_lo'], '.3f')}, "
-            f"{num(r['ci_hi'], '.3f')}]",
-            num(r["goal_rate"], ".2f"), meets,
-            num(r["median_t_sync_s"], ".2f"), num(r["median_v_loss_mps"], ".3f"),
-            r["failures"])) + "</tr>")
-    out.append("</table>")
-    return "".join(out)
+    return _html_table(
+        "Goal check (gravel only; `yes (CI)`: the Wilson lower bound reaches the goal)",
+        ["brakes", "variant", "role", "activated", "synchronized", "success [95 % CI]", "goal",
+         "meets", "median t_sync (s)", "median v_loss (m/s)", "failures"],
+        [(r["class"], r["variant"], r["role"], r["activated"], r["synchronized"], _rate_cell(r),
+          _cell(r["goal_rate"], ".2f"), meets(r), _cell(r["median_t_sync_s"], ".2f"),
+          _cell(r["median_v_loss_mps"], ".3f"), r["failures"]) for r in rows])
 
 
 def robustness_figures(study: Path, out_dir: Path) -> list[Path]:
