@@ -140,6 +140,12 @@ std::string failures_text(const Tally& t) {
   return s;
 }
 
+/// True for the controllers the thesis specifies (the study's lqr, mpc, smc).
+bool is_thesis_controller(const StudyDefinition& def, const std::string& controller) {
+  return std::find(def.controllers.begin(), def.controllers.end(), controller) !=
+         def.controllers.end();
+}
+
 std::string fixed(double v, int digits) {
   if (!std::isfinite(v)) return "";
   char buf[48];
@@ -168,8 +174,7 @@ std::vector<RobustnessVariant> robustness_variants(const StudyDefinition& def,
   std::vector<RobustnessVariant> out;
   for (const auto& c : sim::controller_names()) {
     if (c == "none") continue;
-    const bool thesis =
-        std::find(def.controllers.begin(), def.controllers.end(), c) != def.controllers.end();
+    const bool thesis = is_thesis_controller(def, c);
     auto add = [&](const std::string& name, Overrides o) {
       out.push_back({name, c, o});
       for (const auto& x : rob.driver_supervision)
@@ -357,7 +362,6 @@ void append_authority_map(StudyPlan& plan, const std::filesystem::path& out_dir,
 GoalVariants goal_variants(const StudyPlan& plan, const std::vector<nlohmann::json>& metrics,
                            const RobustnessDefinition& rob) {
   const auto variants = robustness_variants(plan.definition, rob);
-  const auto& thesis = plan.definition.controllers;
   struct Score {
     double rate = -1.0;
     double v_loss = 1e300;
@@ -378,7 +382,7 @@ GoalVariants goal_variants(const StudyPlan& plan, const std::vector<nlohmann::js
     }
     const Score s{act ? static_cast<double>(sync) / static_cast<double>(act) : 0.0,
                   v_loss.empty() ? 1e300 : median(v_loss)};
-    const bool is_thesis = std::find(thesis.begin(), thesis.end(), v.controller) != thesis.end();
+    const bool is_thesis = is_thesis_controller(plan.definition, v.controller);
     Score& best = is_thesis ? best_thesis : best_new;
     if (s.rate > best.rate || (s.rate == best.rate && s.v_loss < best.v_loss)) {
       best = s;
@@ -609,7 +613,6 @@ nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, co
           "max_overspeed_mps,failures\n";
   nlohmann::json goal_rows = nlohmann::json::array();
   std::ostringstream goal_md;
-  const auto& thesis = plan.definition.controllers;
   for (const auto& p : plan.parts) {
     const std::string prefix = kCampaign + "goals/";
     if (p.dir.rfind(prefix, 0) != 0 || p.count == 0) continue;
@@ -617,7 +620,7 @@ nlohmann::json write_robustness_outputs(const std::filesystem::path& out_dir, co
     const std::string cls = rest.substr(0, rest.find('/'));
     const std::string variant = rest.substr(rest.find('/') + 1);
     const std::string& controller = plan.specs[p.first].controller;
-    const bool is_thesis = std::find(thesis.begin(), thesis.end(), controller) != thesis.end();
+    const bool is_thesis = is_thesis_controller(plan.definition, controller);
     double goal = std::nan("");
     for (const auto& [c, r] : rob.goal_rates)
       if (c == cls) goal = r;
