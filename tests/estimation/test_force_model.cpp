@@ -27,18 +27,14 @@
 #include "difflock/estimation/tire_force_kf.hpp"
 #include "difflock/linalg/spectrum.hpp"
 #include "difflock/test/alloc_counter.hpp"
+#include "estimator_fixture.hpp"
 
 using namespace difflock::estimation;
 
 namespace {
 
-constexpr double kTs = 0.01;
-
-struct Fixture {
-  VehicleParams p;
-  TransformedModel open = derived_six_by_four_model(p, false);
-  TransformedModel locked = derived_six_by_four_model(p, true);
-};
+using test_support::Fixture;
+using test_support::kTs;
 
 EstimatorTuning irw_tuning() {
   EstimatorTuning t;

@@ -9,18 +9,14 @@
 #include "difflock/estimation/tire_force_kf.hpp"
 #include "difflock/linalg/discretize.hpp"
 #include "difflock/linalg/spectrum.hpp"
+#include "estimator_fixture.hpp"
 
 using namespace difflock::estimation;
 
 namespace {
 
-constexpr double kTs = 0.01;
-
-struct Fixture {
-  VehicleParams p;
-  TransformedModel open = derived_six_by_four_model(p, false);
-  TransformedModel locked = derived_six_by_four_model(p, true);
-};
+using test_support::Fixture;
+using test_support::kTs;
 
 // Truth: wheel speeds + v driven by constant transformed forces and the torques.
 struct Truth {
