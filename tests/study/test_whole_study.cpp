@@ -185,7 +185,9 @@ TEST_F(WholeStudyTest, GoalCheckRunsBothBestVariantsOnTheSameGravelSamples) {
   auto all = fixture_metrics(0, plan.specs.size());
   ds::write_robustness_outputs(dir_, plan, all, rob, g.best_new);
   const std::string csv = read(dir_ / "robustness/goals.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2 * 2);
+  // A header, then one row per goal class and variant (best new, best thesis).
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')),
+            1 + rob.goal_rates.size() * 2);
   EXPECT_NE(csv.find("default," + g.best_new.name + "," + g.best_new.controller + ",best_new,7,"),
             std::string::npos)
       << csv;
